@@ -1,0 +1,107 @@
+//! Non-bonded contacts: particle–particle and particle–geometry.
+//!
+//! A contact law turns the geometry of one contact (normal, overlap, relative velocities)
+//! and its history into forces and torques. [`hertz_mindlin`] is the thesis's law (E.1–E.14
+//! with rolling friction); another law is a new module implementing [`ContactLaw`].
+
+pub mod hertz_mindlin;
+
+use crate::material::PairProps;
+use crate::math::Vec3;
+
+/// A particle–particle contact candidate of the Verlet list, with its history.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pair {
+    /// First particle (i < j).
+    pub i: u32,
+    /// Second particle.
+    pub j: u32,
+    /// Bond joining the pair, or [`NONE`](crate::body::NONE); an intact bond excludes contact.
+    pub bond: u32,
+    /// Stored tangential displacement (m), world frame (Mindlin history).
+    pub tangential: Vec3,
+    /// In contact at the last evaluation.
+    pub touching: bool,
+}
+
+impl Pair {
+    /// An unused slot.
+    pub const EMPTY: Pair = Pair { i: 0, j: 0, bond: u32::MAX, tangential: Vec3::new(0.0, 0.0, 0.0), touching: false };
+    /// Sort key.
+    #[inline]
+    pub fn key(&self) -> u64 {
+        ((self.i as u64) << 32) | self.j as u64
+    }
+}
+
+/// A particle–shape contact candidate, with its history.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WallPair {
+    /// Particle.
+    pub particle: u32,
+    /// Shape index.
+    pub shape: u32,
+    /// Stored tangential displacement (m), world frame.
+    pub tangential: Vec3,
+    /// In contact at the last evaluation.
+    pub touching: bool,
+}
+
+impl WallPair {
+    /// An unused slot.
+    pub const EMPTY: WallPair = WallPair { particle: 0, shape: 0, tangential: Vec3::new(0.0, 0.0, 0.0), touching: false };
+    /// Sort key.
+    #[inline]
+    pub fn key(&self) -> u64 {
+        ((self.particle as u64) << 32) | self.shape as u64
+    }
+}
+
+/// Geometry and kinematics of one contact, as the law sees it.
+#[derive(Clone, Copy, Debug)]
+pub struct ContactInput {
+    /// Unit normal, pointing from the other body towards body i.
+    pub normal: Vec3,
+    /// Overlap δ_n > 0 (m).
+    pub overlap: f64,
+    /// Velocity of i minus velocity of the other body at the contact point (m/s).
+    pub relative_velocity: Vec3,
+    /// Angular velocity of i minus that of the other body (rad/s).
+    pub relative_angular_velocity: Vec3,
+    /// Equivalent radius r* (m), Eq. E.4 (the particle radius against geometry).
+    pub radius: f64,
+    /// Equivalent mass m* (kg), Eq. E.8 (the particle's against geometry).
+    pub mass: f64,
+    /// Equivalent rotational inertia for limiting the rolling torque (kg·m²).
+    pub inertia: f64,
+    /// Lever arm from i's centre to the contact point (m).
+    pub lever_i: f64,
+    /// Lever arm from the other centre to the contact point (m) (0 for geometry).
+    pub lever_j: f64,
+    /// Time step (s).
+    pub dt: f64,
+}
+
+/// What a contact law returns.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ContactOutput {
+    /// Force on body i at the contact point (N); the other body gets the opposite.
+    pub force: Vec3,
+    /// Normal part of the force (N), ≥ 0.
+    pub normal_force: f64,
+    /// Rolling-resistance torque on i (N·m).
+    pub rolling_torque_i: Vec3,
+    /// Rolling-resistance torque on the other body (N·m).
+    pub rolling_torque_j: Vec3,
+    /// Elastic energy stored in the contact (J).
+    pub elastic_energy: f64,
+    /// Power dissipated (W): damping, sliding and rolling friction.
+    pub dissipation: f64,
+}
+
+/// A non-bonded contact law.
+pub trait ContactLaw {
+    /// Forces for contact `c` with material-pair constants `p`; updates the stored
+    /// tangential displacement `tangential`.
+    fn evaluate(&self, p: &PairProps, c: &ContactInput, tangential: &mut Vec3) -> ContactOutput;
+}
