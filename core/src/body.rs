@@ -38,10 +38,9 @@ pub struct Particle {
     pub external_force: Vec3,
     /// Persistent external torque set by the caller (N·m).
     pub external_torque: Vec3,
-    /// Sum of bond forces of the last evaluation (N), before bond damping (E.45).
-    pub bond_force: Vec3,
-    /// Sum of bond torques of the last evaluation (N·m), before bond damping (E.46).
-    pub bond_torque: Vec3,
+    /// Non-viscous damping coefficient ι acting on this particle in the last step: the
+    /// largest of its intact bonds' classes (0 without bonds).
+    pub damping: f64,
     /// Physical radius (m).
     pub radius: f64,
     /// Mass (kg), unscaled (density scaling is applied by the integrator).
@@ -71,8 +70,7 @@ impl Particle {
         torque: Vec3::new(0.0, 0.0, 0.0),
         external_force: Vec3::new(0.0, 0.0, 0.0),
         external_torque: Vec3::new(0.0, 0.0, 0.0),
-        bond_force: Vec3::new(0.0, 0.0, 0.0),
-        bond_torque: Vec3::new(0.0, 0.0, 0.0),
+        damping: 0.0,
         radius: 0.0,
         mass: 0.0,
         inertia: 0.0,

@@ -590,6 +590,7 @@ impl<S: Storage> World<S> {
         self.contact_forces(&mut d);
         self.geometry_forces(&mut d);
         self.gather_clump_forces();
+        self.bond_damping(&mut d);
         if let Some(i) = self.particles.as_slice().iter().position(|p| !is_finite(&p.force) || !is_finite(&p.torque)) {
             return Err(Error::NonFiniteState { particle: i });
         }
@@ -692,6 +693,7 @@ impl<S: Storage> World<S> {
         for p in self.particles.as_mut_slice() {
             p.force = p.external_force;
             p.torque = p.external_torque;
+            p.damping = 0.0;
             if p.motion != Motion::ClumpMember {
                 p.force += g * p.mass;
             }
@@ -706,7 +708,7 @@ impl<S: Storage> World<S> {
         }
     }
 
-    /// Stage 2: bond forces (and their non-viscous damping, E.45–E.46).
+    /// Stage 2: bond forces.
     fn bond_forces(&mut self, d: &mut Diagnostics) {
         let ps = self.particles.as_mut_slice();
         let classes = &self.classes;
@@ -732,19 +734,14 @@ impl<S: Storage> World<S> {
             let ta = -frame.transform_vector(&resp.load.moment_a);
             let tb = -frame.transform_vector(&resp.load.moment_b);
             let iota = class.damping;
-            let (va, wa, vb, wb) = (pa.velocity, pa.angular_velocity, pb.velocity, pb.angular_velocity);
-            let (fa_d, ta_d, fb_d, tb_d) = if iota > 0.0 {
-                (damp(&f, &va, iota), damp(&ta, &wa, iota), damp(&-f, &vb, iota), damp(&tb, &wb, iota))
-            } else {
-                (Vec3::zeros(), Vec3::zeros(), Vec3::zeros(), Vec3::zeros())
-            };
-            dissipated -= (fa_d.dot(&va) + ta_d.dot(&wa) + fb_d.dot(&vb) + tb_d.dot(&wb)) * self.config.dt;
             let pa = &mut ps[ia];
-            pa.force += f + fa_d;
-            pa.torque += ta + ta_d;
+            pa.force += f;
+            pa.torque += ta;
+            pa.damping = pa.damping.max(iota);
             let pb = &mut ps[ib];
-            pb.force += -f + fb_d;
-            pb.torque += tb + tb_d;
+            pb.force -= f;
+            pb.torque += tb;
+            pb.damping = pb.damping.max(iota);
         }
         d.bond_energy = energy;
         d.dissipated_energy += dissipated;
@@ -889,6 +886,39 @@ impl<S: Storage> World<S> {
                 c.torque += (p.position - c.position).cross(&p.force) + p.torque;
             }
         }
+    }
+
+    /// End of stage 3: the non-viscous damping of E.45–E.46 on bonded bodies.
+    ///
+    /// Applied, as in Cundall's local damping, to the unbalanced force and moment of each
+    /// bonded particle (or clump): F_d,k = −ι |F_k| sign(v_k) per component. Applied per
+    /// bond instead, it would act like dry friction (ι·|F_bond| can exceed the unbalanced
+    /// force) and stop a loaded structure short of equilibrium.
+    fn bond_damping(&mut self, d: &mut Diagnostics) {
+        let dt = self.config.dt;
+        let mut dissipated = 0.0;
+        for p in self.particles.as_mut_slice() {
+            if p.damping > 0.0 && p.motion == Motion::Free {
+                let fd = damp(&p.force, &p.velocity, p.damping);
+                let td = damp(&p.torque, &p.angular_velocity, p.damping);
+                dissipated -= (fd.dot(&p.velocity) + td.dot(&p.angular_velocity)) * dt;
+                p.force += fd;
+                p.torque += td;
+            }
+        }
+        let ps = self.particles.as_slice();
+        for c in self.clumps.as_mut_slice() {
+            let first = c.first_member as usize;
+            let iota = ps[first..first + c.member_count as usize].iter().fold(0.0f64, |m, p| m.max(p.damping));
+            if iota > 0.0 && c.motion == Motion::Free {
+                let fd = damp(&c.force, &c.velocity, iota);
+                let td = damp(&c.torque, &c.angular_velocity, iota);
+                dissipated -= (fd.dot(&c.velocity) + td.dot(&c.angular_velocity)) * dt;
+                c.force += fd;
+                c.torque += td;
+            }
+        }
+        d.dissipated_energy += dissipated;
     }
 
     /// Stage 4: advance particles, clumps (and their members) and geometry.
