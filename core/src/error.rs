@@ -26,6 +26,8 @@ pub enum Store {
     ParticleTypes,
     /// Bond classes table.
     BondClasses,
+    /// A state snapshot buffer.
+    State,
 }
 
 /// Errors returned by the core.

@@ -31,6 +31,7 @@ pub mod geometry;
 pub mod integrate;
 pub mod material;
 pub mod math;
+pub mod state;
 pub mod storage;
 pub mod timestep;
 #[cfg(feature = "std")]

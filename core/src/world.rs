@@ -13,8 +13,6 @@
 //! fails before anything moves; the stability check runs before stage 1).
 
 use heapless::Vec as HVec;
-use rand_core::SeedableRng;
-use rand_pcg::Pcg64;
 
 use crate::body::{union_mass_properties, Clump, ClumpMass, Motion, Particle, SphereDesc, NONE};
 use crate::bond::{self, breakage, kinematics, Bond, BondClass, BondStatus, BondStiffness, FailureMode, MAX_BOND_CLASSES};
@@ -107,7 +105,7 @@ pub struct World<S: Storage> {
     interactions: [[Interaction; MAX_MATERIALS]; MAX_MATERIALS],
     props: [[PairProps; MAX_MATERIALS]; MAX_MATERIALS],
     classes: HVec<BondClass, MAX_BOND_CLASSES>,
-    rng: Pcg64,
+    rng: bond::strength::StrengthStream,
     diagnostics: Diagnostics,
     /// Verlet lists must be rebuilt before the next force evaluation.
     lists_stale: bool,
@@ -157,7 +155,7 @@ impl<S: Storage> World<S> {
             interactions: [[Interaction::default(); MAX_MATERIALS]; MAX_MATERIALS],
             props: [[default_props; MAX_MATERIALS]; MAX_MATERIALS],
             classes: HVec::new(),
-            rng: Pcg64::seed_from_u64(config.seed),
+            rng: bond::strength::StrengthStream::new(config.seed),
             diagnostics: Diagnostics::default(),
             lists_stale: true,
             walls_stale: true,
@@ -515,6 +513,21 @@ impl<S: Storage> World<S> {
         Ok(())
     }
 
+    /// Set the velocity (m/s) and angular velocity (rad/s) of clump `c` (its angular
+    /// momentum follows from the inertia at the current orientation).
+    pub fn set_clump_velocity(&mut self, c: u32, velocity: Vec3, angular_velocity: Vec3) -> Result<()> {
+        if !is_finite(&velocity) || !is_finite(&angular_velocity) {
+            return Err(Error::InvalidParameter { name: "clump.velocity", value: f64::NAN });
+        }
+        let s = self.config.density_scale;
+        let cl = self.clumps.get_mut(c as usize)?;
+        cl.velocity = velocity;
+        cl.angular_velocity = angular_velocity;
+        cl.angular_momentum = cl.inertia_world() * angular_velocity * s;
+        integrate::place_members(core::slice::from_ref(cl), self.particles.as_mut_slice());
+        Ok(())
+    }
+
     /// Change the motion mode of particle `i` (not for clump members).
     pub fn set_motion(&mut self, i: u32, motion: Motion) -> Result<()> {
         let p = self.particles.get_mut(i as usize)?;
@@ -556,7 +569,8 @@ impl<S: Storage> World<S> {
         self.sort_bonds();
         let s = self.config.density_scale;
         let mut rayleigh = f64::INFINITY;
-        for p in self.particles.as_slice() {
+        // Held particles (Fixed, Prescribed) do not respond, so they set no limit.
+        for p in self.particles.as_slice().iter().filter(|p| matches!(p.motion, Motion::Free | Motion::ClumpMember)) {
             let m = &self.materials[p.material as usize];
             rayleigh = rayleigh.min(timestep::rayleigh(p.radius, m, s));
         }
@@ -1105,6 +1119,190 @@ impl<S: Storage> World<S> {
     }
 }
 
+impl<S: Storage> World<S> {
+    /// Write the dynamic state into `out`; returns the bytes used. With a buffer too small
+    /// (e.g. empty) nothing is written and the error's `needed` gives the size.
+    pub fn save_state(&self, out: &mut [u8]) -> Result<usize> {
+        use crate::state::{self, Snap, Writer};
+        let mut w = Writer::new(out);
+        let h = state::Header {
+            counts: [
+                self.particles.len() as u32,
+                self.clumps.len() as u32,
+                self.bonds.len() as u32,
+                self.bodies.len() as u32,
+                self.shapes.len() as u32,
+                self.materials.len() as u32 | (self.classes.len() as u32) << 16,
+            ],
+        };
+        state::put_header(&mut w, &h);
+        state::put_u64(&mut w, self.pairs.len() as u64);
+        state::put_u64(&mut w, self.wall_pairs.len() as u64);
+        for p in self.particles.as_slice() {
+            p.put(&mut w);
+        }
+        for r in &self.reference_positions[..self.particles.len()] {
+            r.put(&mut w);
+        }
+        for c in self.clumps.as_slice() {
+            c.put(&mut w);
+        }
+        for b in self.bonds.as_slice() {
+            b.put(&mut w);
+        }
+        for p in self.pairs.as_slice() {
+            p.put(&mut w);
+        }
+        for p in self.wall_pairs.as_slice() {
+            p.put(&mut w);
+        }
+        for b in self.bodies.as_slice() {
+            b.put(&mut w);
+        }
+        self.diagnostics.put(&mut w);
+        let (seed, words) = self.rng.position();
+        state::put_u64(&mut w, seed);
+        state::put_u64(&mut w, words);
+        state::put_u64(&mut w, self.lists_stale as u64 | (self.walls_stale as u64) << 1);
+        state::put_f64(&mut w, self.skin);
+        state::put_f64(&mut w, self.r_max);
+        state::put_f64(&mut w, self.config.dt);
+        let body_len = w.len();
+        let cap = w.capacity();
+        if body_len + 8 > cap {
+            return Err(Error::CapacityExceeded { store: Store::State, capacity: cap, needed: body_len + 8 });
+        }
+        let sum = state::checksum(&out[..body_len]);
+        out[body_len..body_len + 8].copy_from_slice(&sum.to_le_bytes());
+        Ok(body_len + 8)
+    }
+
+    /// Bytes a snapshot of the current world takes.
+    pub fn state_size(&self) -> usize {
+        match self.save_state(&mut []) {
+            Ok(n) => n,
+            Err(Error::CapacityExceeded { needed, .. }) => needed,
+            Err(_) => 0,
+        }
+    }
+
+    /// Restore a snapshot taken by [`save_state`](Self::save_state) from a world of the
+    /// same structure. The checksum and counts are verified first; on any error the world
+    /// is unchanged.
+    pub fn load_state(&mut self, snap: &[u8]) -> Result<()> {
+        use crate::state::{self, Reader, Snap};
+        if snap.len() < 8 {
+            return Err(Error::BufferMismatch { what: "snapshot truncated" });
+        }
+        let (body, sum) = snap.split_at(snap.len() - 8);
+        if state::checksum(body) != u64::from_le_bytes(sum.try_into().unwrap_or([0; 8])) {
+            return Err(Error::BufferMismatch { what: "snapshot checksum mismatch (corrupted)" });
+        }
+        let mut r = Reader::new(body);
+        let h = state::get_header(&mut r)?;
+        let expect = [
+            self.particles.len() as u32,
+            self.clumps.len() as u32,
+            self.bonds.len() as u32,
+            self.bodies.len() as u32,
+            self.shapes.len() as u32,
+            self.materials.len() as u32 | (self.classes.len() as u32) << 16,
+        ];
+        if h.counts != expect {
+            return Err(Error::BufferMismatch { what: "snapshot is of a world with a different structure" });
+        }
+        let n_pairs = state::get_u64(&mut r)? as usize;
+        let n_walls = state::get_u64(&mut r)? as usize;
+        if n_pairs > self.pairs.capacity() || n_walls > self.wall_pairs.capacity() {
+            return Err(Error::BufferMismatch { what: "snapshot has more contacts than this world's capacity" });
+        }
+        // Decode fully into a dry run first, so a bad field leaves the world untouched.
+        {
+            let mut dry = Reader::new(body);
+            state::get_header(&mut dry)?;
+            state::get_u64(&mut dry)?;
+            state::get_u64(&mut dry)?;
+            for _ in 0..self.particles.len() {
+                Particle::get(&mut dry)?;
+            }
+            for _ in 0..self.particles.len() {
+                <Vec3 as Snap>::get(&mut dry)?;
+            }
+            for _ in 0..self.clumps.len() {
+                Clump::get(&mut dry)?;
+            }
+            for _ in 0..self.bonds.len() {
+                let b = Bond::get(&mut dry)?;
+                if b.a as usize >= self.particles.len() || b.b as usize >= self.particles.len() || b.class as usize >= self.classes.len() {
+                    return Err(Error::BufferMismatch { what: "snapshot bond refers to a missing particle or class" });
+                }
+            }
+            for _ in 0..n_pairs {
+                let p = Pair::get(&mut dry)?;
+                if p.j as usize >= self.particles.len() || (p.bond != NONE && p.bond as usize >= self.bonds.len()) {
+                    return Err(Error::BufferMismatch { what: "snapshot pair refers to a missing particle" });
+                }
+            }
+            for _ in 0..n_walls {
+                let p = WallPair::get(&mut dry)?;
+                if p.particle as usize >= self.particles.len() || p.shape as usize >= self.shapes.len() {
+                    return Err(Error::BufferMismatch { what: "snapshot wall pair refers to a missing shape" });
+                }
+            }
+            for _ in 0..self.bodies.len() {
+                GeometryBody::get(&mut dry)?;
+            }
+            Diagnostics::get(&mut dry)?;
+            for _ in 0..3 {
+                state::get_u64(&mut dry)?;
+            }
+            for _ in 0..3 {
+                state::get_f64(&mut dry)?;
+            }
+            if dry.position() != body.len() {
+                return Err(Error::BufferMismatch { what: "snapshot has trailing bytes" });
+            }
+        }
+        for p in self.particles.as_mut_slice() {
+            *p = Particle::get(&mut r)?;
+        }
+        let n = self.particles.len();
+        for x in &mut self.reference_positions[..n] {
+            *x = <Vec3 as Snap>::get(&mut r)?;
+        }
+        for c in self.clumps.as_mut_slice() {
+            *c = Clump::get(&mut r)?;
+        }
+        for b in self.bonds.as_mut_slice() {
+            *b = Bond::get(&mut r)?;
+        }
+        self.pairs.clear();
+        for _ in 0..n_pairs {
+            self.pairs.push(Pair::get(&mut r)?)?;
+        }
+        self.wall_pairs.clear();
+        for _ in 0..n_walls {
+            self.wall_pairs.push(WallPair::get(&mut r)?)?;
+        }
+        for b in self.bodies.as_mut_slice() {
+            *b = GeometryBody::get(&mut r)?;
+        }
+        self.diagnostics = Diagnostics::get(&mut r)?;
+        let seed = state::get_u64(&mut r)?;
+        let words = state::get_u64(&mut r)?;
+        self.rng = bond::strength::StrengthStream::at(seed, words);
+        let flags = state::get_u64(&mut r)?;
+        self.lists_stale = flags & 1 != 0;
+        self.walls_stale = flags & 2 != 0;
+        self.skin = state::get_f64(&mut r)?;
+        self.r_max = state::get_f64(&mut r)?;
+        self.config.dt = state::get_f64(&mut r)?;
+        self.order_valid = false;
+        self.stability = None;
+        Ok(())
+    }
+}
+
 struct Fnv(u64);
 impl Fnv {
     fn u(&mut self, x: u64) {
@@ -1138,7 +1336,7 @@ fn validate_config(c: &WorldConfig) -> Result<()> {
 }
 
 /// A new bond between particles i and j at their current poses.
-fn make_bond<R: rand_core::Rng>(ps: &[Particle], i: usize, j: usize, class_id: u16, c: &BondClass, rng: &mut R) -> Bond {
+fn make_bond(ps: &[Particle], i: usize, j: usize, class_id: u16, c: &BondClass, rng: &mut bond::strength::StrengthStream) -> Bond {
     let (a, b) = (&ps[i], &ps[j]);
     let (fa, fb) = kinematics::initial_frames(&a.position, &a.orientation, &b.position, &b.orientation);
     let length = (b.position - a.position).norm();
@@ -1150,9 +1348,9 @@ fn make_bond<R: rand_core::Rng>(ps: &[Particle], i: usize, j: usize, class_id: u
         frame_in_b: fb,
         stiffness: BondStiffness::new(c, a.radius, b.radius, length),
         strength: [
-            bond::strength::draw(c.tensile_strength, c.strength_cov[0], rng),
-            bond::strength::draw(c.compressive_strength, c.strength_cov[1], rng),
-            bond::strength::draw(c.shear_strength, c.strength_cov[2], rng),
+            rng.draw(c.tensile_strength, c.strength_cov[0]),
+            rng.draw(c.compressive_strength, c.strength_cov[1]),
+            rng.draw(c.shear_strength, c.strength_cov[2]),
         ],
         ..Bond::EMPTY
     }

@@ -1,0 +1,358 @@
+//! Verification (e), (f): Hertz–Mindlin contacts against analytic solutions.
+//!
+//! e1  undamped Hertz impact (sphere–plane, sphere–sphere): peak force, contact time;
+//! e2  damped impact: coefficient of restitution vs the input e, and its speed independence;
+//! f1  sliding onset of a rigid tripod clump on an incline at tan θ = μ;
+//! f2  rolling friction (type A): deceleration (5/7) μ_r g of a sphere rolling without slip.
+
+mod common;
+use common::*;
+use maizedem_core::*;
+
+const R: f64 = 5e-3; // sphere radius (m)
+const E: f64 = 270e6; // particle Young's modulus (Pa)
+const NU: f64 = 0.35;
+const RHO: f64 = 1000.0;
+const G: f64 = 9.81;
+
+fn grain() -> Material {
+    material(E, NU, RHO)
+}
+fn steel() -> Material {
+    material(200e9, 0.3, 7850.0)
+}
+
+/// E* of Eq. E.3.
+fn e_star(a: &Material, b: &Material) -> f64 {
+    1.0 / ((1.0 - a.poisson_ratio.powi(2)) / a.youngs_modulus + (1.0 - b.poisson_ratio.powi(2)) / b.youngs_modulus)
+}
+
+fn sphere_mass(r: f64) -> f64 {
+    RHO * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3)
+}
+
+/// Hertz impact theory for equivalent mass, radius and modulus (E.3, E.4, E.8).
+#[derive(Clone, Copy)]
+struct Hertz {
+    m: f64,
+    r: f64,
+    e: f64,
+}
+
+impl Hertz {
+    fn delta_max(&self, v: f64) -> f64 {
+        (15.0 * self.m * v * v / (16.0 * self.e * self.r.sqrt())).powf(0.4)
+    }
+    fn f_max(&self, v: f64) -> f64 {
+        4.0 / 3.0 * self.e * self.r.sqrt() * self.delta_max(v).powf(1.5)
+    }
+    fn t_c(&self, v: f64) -> f64 {
+        2.868 * (self.m * self.m / (self.r * self.e * self.e * v)).powf(0.2)
+    }
+}
+
+fn plane_hertz() -> Hertz {
+    Hertz { m: sphere_mass(R), r: R, e: e_star(&grain(), &steel()) }
+}
+fn pair_hertz() -> Hertz {
+    Hertz { m: 0.5 * sphere_mass(R), r: 0.5 * R, e: e_star(&grain(), &grain()) }
+}
+
+/// What one simulated impact measured.
+#[derive(Debug, Clone, Copy)]
+struct Impact {
+    /// Peak contact force (N) on the (first) sphere.
+    f_max: f64,
+    /// Peak reaction force on the other body (N).
+    reaction_max: f64,
+    /// Largest overlap (m).
+    delta_max: f64,
+    /// Time with a positive overlap (s): steps counted in the diagnostics × dt.
+    t_c: f64,
+    /// Time with a positive normal force (s) (shorter than t_c with damping: clamp at 0).
+    t_force: f64,
+    /// Separation speed / approach speed, after the contact ended.
+    cor: f64,
+}
+
+fn interaction(e: f64, mu: f64, mu_r: f64) -> Interaction {
+    Interaction { restitution: e, static_friction: mu, rolling_friction: mu_r }
+}
+
+/// Step until a contact has begun and ended; `probe` gives (in contact, |F| on the first
+/// body, |F| on the other, overlap).
+fn run_impact(w: &mut OwnedWorld, v: f64, probe: impl Fn(&OwnedWorld) -> (bool, f64, f64, f64), sep_speed: impl Fn(&OwnedWorld) -> f64) -> Impact {
+    let dt = w.config().dt;
+    let (mut started, mut n_touch, mut n_force) = (false, 0u64, 0u64);
+    let (mut f_max, mut r_max, mut d_max) = (0.0f64, 0.0f64, 0.0f64);
+    for _ in 0..10_000_000u64 {
+        w.step().unwrap();
+        let (touch, f, fr, overlap) = probe(w);
+        if touch {
+            started = true;
+            n_touch += 1;
+            if f > 0.0 {
+                n_force += 1;
+            }
+            f_max = f_max.max(f);
+            r_max = r_max.max(fr);
+            d_max = d_max.max(overlap);
+        } else if started {
+            // Force-free now: the stored (half-step) velocity is the rebound velocity.
+            return Impact {
+                f_max,
+                reaction_max: r_max,
+                delta_max: d_max,
+                t_c: n_touch as f64 * dt,
+                t_force: n_force as f64 * dt,
+                cor: sep_speed(w) / v,
+            };
+        }
+    }
+    panic!("impact did not finish");
+}
+
+/// A sphere of radius R flying at `v` onto a steel plane z = 0; no gravity.
+fn plane_impact(v: f64, e: f64, dt: f64) -> Impact {
+    let mut w = world(1, 0, WorldConfig { dt, ..Default::default() });
+    let g = w.add_material(grain()).unwrap();
+    let s = w.add_material(steel()).unwrap();
+    w.set_interaction(g, s, interaction(e, 0.5, 0.0)).unwrap();
+    let body = w.add_geometry_body(GeometryBody::at(Vec3::zeros(), s)).unwrap();
+    w.add_shape(body, Shape::Plane { point: Vec3::zeros(), normal: Vec3::z() }).unwrap();
+    let gap = 1e-5;
+    w.add_sphere(SphereDesc::new(Vec3::new(0.0, 0.0, R + gap), R, g).velocity(Vec3::new(0.0, 0.0, -v))).unwrap();
+    assert!(dt < w.stability_limit().rayleigh);
+    run_impact(
+        &mut w,
+        v,
+        |w| {
+            let p = &w.particles()[0];
+            (w.diagnostics().geometry_contacts > 0, p.force.norm(), w.geometry_bodies()[0].force.norm(), R - p.position.z)
+        },
+        |w| w.particles()[0].velocity.z,
+    )
+}
+
+/// Two free spheres approaching head-on along x at `v` (each at v/2); no gravity.
+fn pair_impact(v: f64, e: f64, dt: f64) -> Impact {
+    let mut w = world(2, 0, WorldConfig { dt, ..Default::default() });
+    let g = w.add_material(grain()).unwrap();
+    w.set_interaction(g, g, interaction(e, 0.5, 0.0)).unwrap();
+    let gap = 1e-5;
+    let x = R + 0.5 * gap;
+    w.add_sphere(SphereDesc::new(Vec3::new(-x, 0.0, 0.0), R, g).velocity(Vec3::new(0.5 * v, 0.0, 0.0))).unwrap();
+    w.add_sphere(SphereDesc::new(Vec3::new(x, 0.0, 0.0), R, g).velocity(Vec3::new(-0.5 * v, 0.0, 0.0))).unwrap();
+    assert!(dt < w.stability_limit().rayleigh);
+    run_impact(
+        &mut w,
+        v,
+        |w| {
+            let p = w.particles();
+            let overlap = 2.0 * R - (p[1].position - p[0].position).norm();
+            (w.diagnostics().contacts > 0, p[0].force.norm(), p[1].force.norm(), overlap)
+        },
+        |w| {
+            let p = w.particles();
+            p[1].velocity.x - p[0].velocity.x
+        },
+    )
+}
+
+fn report_hertz(name: &str, h: &Hertz, v: f64, sim: &Impact) -> (f64, f64) {
+    let (f, t, d) = (h.f_max(v), h.t_c(v), h.delta_max(v));
+    let ef = rel(sim.f_max, f);
+    let et = rel(sim.t_c, t);
+    println!("{name}: v = {v} m/s, m* = {:.4e} kg, r* = {:.2e} m, E* = {:.4e} Pa", h.m, h.r, h.e);
+    println!("  F_max  sim {:.5e} N   Hertz {:.5e} N   rel err {ef:.2e}   (reaction {:.5e} N)", sim.f_max, f, sim.reaction_max);
+    println!("  t_c    sim {:.5e} s   Hertz {:.5e} s   rel err {et:.2e}", sim.t_c, t);
+    println!("  δ_max  sim {:.5e} m   Hertz {:.5e} m   rel err {:.2e}", sim.delta_max, d, rel(sim.delta_max, d));
+    println!("  COR (e = 1) {:.6}", sim.cor);
+    (ef, et)
+}
+
+#[test]
+fn e1_undamped_hertz_impact_sphere_plane() {
+    let v = 1.0;
+    let h = plane_hertz();
+    let sim = plane_impact(v, 1.0, h.t_c(v) / 2000.0);
+    let (ef, et) = report_hertz("sphere-plane", &h, v, &sim);
+    assert!(ef < 0.02, "peak force off by {ef}");
+    assert!(et < 0.02, "contact duration off by {et}");
+    assert!(rel(sim.reaction_max, sim.f_max) < 1e-12, "reaction on the plane differs from the contact force");
+    assert!((sim.cor - 1.0).abs() < 1e-3, "undamped impact lost energy: COR {}", sim.cor);
+}
+
+#[test]
+fn e1_undamped_hertz_impact_sphere_sphere() {
+    let v = 1.0;
+    let h = pair_hertz();
+    let sim = pair_impact(v, 1.0, h.t_c(v) / 2000.0);
+    let (ef, et) = report_hertz("sphere-sphere", &h, v, &sim);
+    assert!(ef < 0.02, "peak force off by {ef}");
+    assert!(et < 0.02, "contact duration off by {et}");
+    assert!(rel(sim.reaction_max, sim.f_max) < 1e-12, "forces on the two spheres differ");
+    assert!((sim.cor - 1.0).abs() < 1e-3, "undamped impact lost energy: COR {}", sim.cor);
+}
+
+#[test]
+fn e2_restitution_matches_input_and_is_speed_independent() {
+    let h = plane_hertz();
+    let speeds = [0.1, 1.0, 10.0];
+    // One dt for all speeds: t_c/2000 of the fastest (shortest) impact.
+    let dt = h.t_c(10.0) / 2000.0;
+    println!("sphere-plane COR, dt = {dt:.3e} s (t_c/2000 at 10 m/s, t_c/5000 at 0.1 m/s)");
+    println!("  e_in   COR@0.1    COR@1      COR@10     rel err vs e (worst)  max/min-1   t_F/t_c@1");
+    let mut rows = Vec::new();
+    for e in [0.3, 0.5, 0.7, 0.9] {
+        let cors: Vec<Impact> = speeds.iter().map(|&v| plane_impact(v, e, dt)).collect();
+        let c: Vec<f64> = cors.iter().map(|i| i.cor).collect();
+        let worst = c.iter().map(|&x| rel(x, e)).fold(0.0f64, f64::max);
+        let hi = c.iter().cloned().fold(f64::MIN, f64::max);
+        let lo = c.iter().cloned().fold(f64::MAX, f64::min);
+        let spread = hi / lo - 1.0;
+        println!(
+            "  {e:.1}    {:.6}   {:.6}   {:.6}   {worst:.4}                {spread:.2e}    {:.4}",
+            c[0],
+            c[1],
+            c[2],
+            cors[1].t_force / cors[1].t_c
+        );
+        rows.push((e, worst, spread));
+    }
+    for (e, worst, spread) in rows {
+        assert!(worst < 0.05, "e = {e}: COR off the input by {worst}");
+        assert!(spread < 0.01, "e = {e}: COR varies with impact speed by {spread}");
+    }
+}
+
+// ----------------------------------------------------------------- friction (f)
+
+/// Static Hertz overlap under a normal load `f` (m): F = 4/3 E* √r δ^1.5.
+fn static_overlap(f: f64, e_star: f64, r: f64) -> f64 {
+    (3.0 * f / (4.0 * e_star * r.sqrt())).powf(2.0 / 3.0)
+}
+
+/// Gravity of magnitude g tilted by θ from −z towards +x: a plane z = 0 inclined by θ,
+/// with +x down the slope.
+fn tilted(theta: f64) -> Vec3 {
+    Vec3::new(G * theta.sin(), 0.0, -G * theta.cos())
+}
+
+/// Outcome of loading a tripod clump on the incline.
+struct Incline {
+    /// Displacement along the slope from the settled pose to the end of the hold (m).
+    displacement: f64,
+    /// Speed at the end (m/s).
+    speed: f64,
+    /// Acceleration along the slope, from the velocity over the last `measure` s (m/s²).
+    acceleration: f64,
+}
+
+/// A rigid 3-sphere tripod (μ = 0.5, μ_r = 0) settled on a steel plane, gravity turned
+/// smoothly from vertical to θ over `ramp` s, then held `hold` s; the acceleration is
+/// measured over the last `measure` s of the hold.
+fn incline(theta: f64, mu: f64, ramp: f64, hold: f64, measure: f64) -> Incline {
+    let dt = 1e-5;
+    let mut w = world(3, 0, WorldConfig { dt, ..Default::default() });
+    let g = w.add_material(grain()).unwrap();
+    let s = w.add_material(steel()).unwrap();
+    w.set_interaction(g, s, interaction(0.5, mu, 0.0)).unwrap();
+    let body = w.add_geometry_body(GeometryBody::at(Vec3::zeros(), s)).unwrap();
+    w.add_shape(body, Shape::Plane { point: Vec3::zeros(), normal: Vec3::z() }).unwrap();
+    // Equilateral tripod, circumradius 2R, one foot down the slope (+x): symmetric about
+    // the slope line, so no yaw; the tipping angle atan(1) is far above atan(μ).
+    let m = 3.0 * sphere_mass(R);
+    let d0 = static_overlap(m * G / 3.0, e_star(&grain(), &steel()), R);
+    let centres: Vec<Vec3> = (0..3)
+        .map(|k| {
+            let a = 2.0 * std::f64::consts::PI * k as f64 / 3.0;
+            Vec3::new(2.0 * R * a.cos(), 2.0 * R * a.sin(), R - d0)
+        })
+        .collect();
+    w.add_clump(&centres, &[R; 3], g, 0, ClumpMass::Density(RHO), Motion::Free).unwrap();
+    w.set_gravity(tilted(0.0)).unwrap();
+    assert!(dt < 0.5 * w.stability_limit().rayleigh);
+    w.step_n(5_000).unwrap();
+    let x0 = w.clumps()[0].position;
+    let n_ramp = (ramp / dt).round() as u64;
+    for k in 0..n_ramp {
+        let f = 0.5 * (1.0 - (std::f64::consts::PI * k as f64 / n_ramp as f64).cos());
+        w.set_gravity(tilted(theta * f)).unwrap();
+        w.step().unwrap();
+    }
+    w.set_gravity(tilted(theta)).unwrap();
+    let n_hold = (hold / dt).round() as u64;
+    let n_measure = (measure / dt).round() as u64;
+    w.step_n(n_hold - n_measure).unwrap();
+    let v1 = w.clumps()[0].velocity.x;
+    w.step_n(n_measure).unwrap();
+    let c = &w.clumps()[0];
+    Incline { displacement: c.position.x - x0.x, speed: c.velocity.norm(), acceleration: (c.velocity.x - v1) / measure }
+}
+
+#[test]
+fn f1_sliding_onset_at_tan_theta_equals_mu() {
+    let mu: f64 = 0.5;
+    let onset = mu.atan();
+    let one = 1f64.to_radians();
+    let below = incline(onset - one, mu, 0.05, 0.2, 0.15);
+    let above = incline(onset + one, mu, 0.05, 0.2, 0.15);
+    let th = onset + one;
+    let a_th = G * (th.sin() - mu * th.cos());
+    let err = rel(above.acceleration, a_th);
+    println!("tripod on incline, μ = {mu}, atan μ = {:.3}°", onset.to_degrees());
+    println!(
+        "  θ = {:.3}°: displacement {:.3e} m, final speed {:.3e} m/s, acceleration {:.3e} m/s²",
+        (onset - one).to_degrees(),
+        below.displacement,
+        below.speed,
+        below.acceleration
+    );
+    println!(
+        "  θ = {:.3}°: displacement {:.3e} m, final speed {:.3e} m/s, acceleration {:.5} m/s², g(sinθ − μcosθ) = {a_th:.5}, rel err {err:.2e}",
+        th.to_degrees(),
+        above.displacement,
+        above.speed,
+        above.acceleration
+    );
+    // Sticking: only the elastic Mindlin deflection (~0.1 µm), no creep.
+    assert!(below.displacement.abs() < 1e-6, "tripod crept {} m below the friction angle", below.displacement);
+    assert!(below.speed < 1e-5, "tripod still moving below the friction angle: {} m/s", below.speed);
+    assert!(err < 0.03, "sliding acceleration off by {err}");
+}
+
+#[test]
+fn f2_rolling_friction_decelerates_at_five_sevenths_mu_r_g() {
+    let mu_r = 0.05;
+    let dt = 1e-5;
+    let mut w = world(1, 0, WorldConfig { dt, gravity: Vec3::new(0.0, 0.0, -G), ..Default::default() });
+    let g = w.add_material(grain()).unwrap();
+    let s = w.add_material(steel()).unwrap();
+    w.set_interaction(g, s, interaction(0.5, 0.9, mu_r)).unwrap();
+    let body = w.add_geometry_body(GeometryBody::at(Vec3::zeros(), s)).unwrap();
+    w.add_shape(body, Shape::Plane { point: Vec3::zeros(), normal: Vec3::z() }).unwrap();
+    let d0 = static_overlap(sphere_mass(R) * G, e_star(&grain(), &steel()), R);
+    let v0 = 1.0;
+    // Rolling along +x on z = 0: ω = (v/r) ŷ gives zero slip at the contact point.
+    w.add_sphere(
+        SphereDesc::new(Vec3::new(0.0, 0.0, R - d0), R, g)
+            .velocity(Vec3::new(v0, 0.0, 0.0))
+            .angular_velocity(Vec3::new(0.0, v0 / (R - d0), 0.0)),
+    )
+    .unwrap();
+    assert!(dt < 0.5 * w.stability_limit().rayleigh);
+    w.step_n(2_000).unwrap(); // 20 ms: normal transients die out
+    let (t1, v1) = (w.time(), w.particles()[0].velocity.x);
+    w.step_n(30_000).unwrap(); // 0.3 s
+    let p = w.particles()[0];
+    let (t2, v2) = (w.time(), p.velocity.x);
+    let a = (v1 - v2) / (t2 - t1);
+    let a_th = 5.0 / 7.0 * mu_r * G;
+    let err = rel(a, a_th);
+    let slip = p.velocity.x - p.angular_velocity.y * (R - d0);
+    println!("rolling sphere, μ_r = {mu_r}: v {v1:.5} → {v2:.5} m/s over {:.3} s", t2 - t1);
+    println!("  deceleration sim {a:.5} m/s², (5/7) μ_r g = {a_th:.5} m/s², rel err {err:.2e}; slip speed at the end {slip:.2e} m/s");
+    assert!(err < 0.05, "rolling deceleration off by {err}");
+    assert!(slip.abs() < 1e-3 * v2, "sphere slips: {slip} m/s");
+}
