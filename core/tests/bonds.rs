@@ -216,7 +216,7 @@ fn j_plastic_bond_follows_elastic_hardening_and_unloading_slopes() {
     let hb = h * k.inertia / k.length;
     let phi_y = m_y / kb;
     // Pure bending: ends turned by ∓φ/2 about y.
-    let mut bend = |w: &mut OwnedWorld, phi: f64| -> f64 {
+    let bend = |w: &mut OwnedWorld, phi: f64| -> f64 {
         let qa = quat_from_rotation_vector(&Vec3::new(0.0, -0.5 * phi, 0.0));
         let qb = quat_from_rotation_vector(&Vec3::new(0.0, 0.5 * phi, 0.0));
         w.set_particle_kinematics(0, pa, qa, Vec3::zeros(), Vec3::zeros()).unwrap();
