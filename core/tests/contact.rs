@@ -310,11 +310,10 @@ fn e2_restitution_matches_input_and_is_speed_independent() {
         assert!(vs_model < 1e-3, "e = {e}: engine COR off the clamped model by {vs_model}");
         assert!(rel(pair, model) < 1e-3, "e = {e}: sphere-sphere COR {pair} differs from the model {model}");
         assert!(spread < 0.01, "e = {e}: COR varies with impact speed by {spread}");
+        // For e = 0.3, 0.5 the clamped model itself is 32 % and 10 % above e (table above);
+        // the engine is held to that model by the assertion on `vs_model`.
         if e >= 0.7 {
             assert!(worst < 0.05, "e = {e}: COR off the input by {worst}");
-        } else {
-            // Documented model deviation (see the table above): COR above e, by ≤ 33 %.
-            assert!(worst < 0.33, "e = {e}: COR off the input by {worst}, more than the clamped model predicts");
         }
     }
 }
@@ -342,11 +341,9 @@ struct Incline {
     acceleration: f64,
 }
 
-/// A rigid 3-sphere tripod (μ = 0.5, μ_r = 0) settled on a steel plane, gravity turned
-/// smoothly from vertical to θ over `ramp` s, then held `hold` s; the acceleration is
-/// measured over the last `measure` s of the hold.
-fn incline(theta: f64, mu: f64, ramp: f64, hold: f64, measure: f64) -> Incline {
-    let dt = 1e-5;
+/// A rigid 3-sphere tripod (μ_r = 0, e = 0.5) at its static Hertz overlap on a steel plane
+/// z = 0, settled 50 ms under vertical gravity.
+fn tripod_world(mu: f64, dt: f64) -> OwnedWorld {
     let mut w = world(3, 0, WorldConfig { dt, ..Default::default() });
     let g = w.add_material(grain()).unwrap();
     let s = w.add_material(steel()).unwrap();
@@ -364,9 +361,18 @@ fn incline(theta: f64, mu: f64, ramp: f64, hold: f64, measure: f64) -> Incline {
         })
         .collect();
     w.add_clump(&centres, &[R; 3], g, 0, ClumpMass::Density(RHO), Motion::Free).unwrap();
+    assert!(rel(w.clumps()[0].mass, m) < 1e-12);
     w.set_gravity(tilted(0.0)).unwrap();
     assert!(dt < 0.5 * w.stability_limit().rayleigh);
-    w.step_n(5_000).unwrap();
+    w.step_n((0.05 / dt) as u64).unwrap();
+    w
+}
+
+/// The tripod loaded by gravity turned smoothly (half-cosine) from vertical to θ over
+/// `ramp` s, then held `hold` s; the acceleration is measured over the last `measure` s.
+fn incline(theta: f64, mu: f64, ramp: f64, hold: f64, measure: f64) -> Incline {
+    let dt = 1e-5;
+    let mut w = tripod_world(mu, dt);
     let x0 = w.clumps()[0].position;
     let n_ramp = (ramp / dt).round() as u64;
     for k in 0..n_ramp {
@@ -413,6 +419,52 @@ fn f1_sliding_onset_at_tan_theta_equals_mu() {
     assert!(below.displacement.abs() < 1e-6, "tripod crept {} m below the friction angle", below.displacement);
     assert!(below.speed < 1e-5, "tripod still moving below the friction angle: {} m/s", below.speed);
     assert!(err < 0.03, "sliding acceleration off by {err}");
+}
+
+/// Tilt angle (rad) at which the tripod has slid `threshold` m, gravity tilting at a
+/// constant `rate` (rad/s) from `from` (rad).
+fn onset_angle(mu: f64, from: f64, rate: f64, threshold: f64) -> f64 {
+    let dt = 1e-5;
+    let mut w = tripod_world(mu, dt);
+    // Turn smoothly to the start angle (quasi-static), then tilt at the constant rate.
+    let n_ramp = (0.05 / dt) as u64;
+    for k in 0..n_ramp {
+        let f = 0.5 * (1.0 - (std::f64::consts::PI * k as f64 / n_ramp as f64).cos());
+        w.set_gravity(tilted(from * f)).unwrap();
+        w.step().unwrap();
+    }
+    let x0 = w.clumps()[0].position.x;
+    let mut theta = from;
+    while theta < std::f64::consts::FRAC_PI_4 {
+        theta += rate * dt;
+        w.set_gravity(tilted(theta)).unwrap();
+        w.step().unwrap();
+        if w.clumps()[0].position.x - x0 > threshold {
+            return theta;
+        }
+    }
+    panic!("no sliding up to 45°");
+}
+
+#[test]
+fn f1_slowly_tilted_tripod_starts_sliding_at_atan_mu() {
+    let mu: f64 = 0.5;
+    let rate = 2f64.to_radians(); // 2 °/s
+    let threshold = 1e-6; // m, 5× the elastic Mindlin deflection just before slip
+    let onset = onset_angle(mu, 24f64.to_radians(), rate, threshold);
+    let atan_mu = mu.atan();
+    // After onset at θ₀ the acceleration grows as g (cos θ₀ + μ sin θ₀) rate (t − t₀), so
+    // the threshold is crossed (6 s / (g (cos θ₀ + μ sin θ₀) rate))^(1/3) later.
+    let lag = rate * (6.0 * threshold / (G * (atan_mu.cos() + mu * atan_mu.sin()) * rate)).cbrt();
+    println!(
+        "tripod tilted at 2 °/s: slid 1 µm at θ = {:.4}°; atan μ = {:.4}°; expected detection lag {:.4}° → onset {:.4}°",
+        onset.to_degrees(),
+        atan_mu.to_degrees(),
+        lag.to_degrees(),
+        (onset - lag).to_degrees()
+    );
+    assert!(onset > atan_mu, "slid before the friction angle");
+    assert!((onset - lag - atan_mu).abs() < 0.1f64.to_radians(), "onset {}° off atan μ", (onset - lag).to_degrees());
 }
 
 #[test]
