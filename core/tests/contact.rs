@@ -71,7 +71,7 @@ struct Impact {
     t_c: f64,
     /// Contact duration from the overlap, its zero crossings interpolated between steps (s).
     t_c_overlap: f64,
-    /// Time with a positive normal force (s) (shorter than t_c with damping: clamp at 0).
+    /// Time with a positive normal force (s).
     t_force: f64,
     /// Separation speed / approach speed, after the contact ended.
     cor: f64,
@@ -220,7 +220,7 @@ fn e1_undamped_hertz_impact_sphere_sphere() {
 ///
 ///   x'' = −(x^{3/2} + √5 |β| x^{1/4} x'),   x(0) = 0, x'(0) = 1,
 ///
-/// (2 √(5/6) · √(3/2) = √5), with the bracket clamped ≥ 0 when `clamp` (the engine's F_n ≥ 0).
+/// (2 √(5/6) · √(3/2) = √5), with the bracket clamped ≥ 0 when `clamp` (for comparison).
 /// No m*, r*, E* or v is left: the model's COR depends on β alone, so on e alone.
 fn model_cor(e: f64, clamp: bool) -> f64 {
     let c = 5f64.sqrt() * damping_beta(e).abs();
@@ -255,26 +255,11 @@ fn damping_beta(e: f64) -> f64 {
     l / (l * l + std::f64::consts::PI.powi(2)).sqrt()
 }
 
-/// Measured (engine, sphere–plane, dt = 5.12e-8 s; sphere–sphere at 1 m/s for comparison)
-/// against the input e and against the model itself (`model_cor`):
-///
-/// | e in | COR 0.1 m/s | COR 1 m/s | COR 10 m/s | |COR−e|/e | max/min − 1 | model, F_n ≥ 0 | model, no clamp |
-/// |------|-------------|-----------|------------|-----------|-------------|----------------|-----------------|
-/// | 0.3  | 0.397107    | 0.397101  | 0.397062   | 0.324     | 1.1e-4      | 0.397141       | 0.300000        |
-/// | 0.5  | 0.550262    | 0.550261  | 0.550235   | 0.101     | 4.8e-5      | 0.550283       | 0.500000        |
-/// | 0.7  | 0.718192    | 0.718194  | 0.718181   | 0.026     | 1.9e-5      | 0.718201       | 0.700000        |
-/// | 0.9  | 0.902024    | 0.902026  | 0.902023   | 0.0023    | 3.8e-6      | 0.902026       | 0.900000        |
-///
-/// Speed independence holds (spread ≤ 1.1e-4 ≪ 1 %). The 5 % target on COR vs e holds for
-/// e = 0.7 and 0.9 only, and NOT because of the engine: the continuous model of E.5–E.7 with
-/// the damping force allowed to pull gives exactly e (to the ODE's 1e-6), but with the normal
-/// force clamped at 0 (no adhesion) the dashpot stops pulling in the last part of the
-/// rebound (the force is zero for the last 27 % of the overlap time at e = 0.3), so less
-/// energy is lost: COR = 0.397 for e = 0.3, 0.550 for 0.5. The engine reproduces that
-/// clamped model to 1e-4. So this test asserts: engine = clamped model within 0.1 % for
-/// every e; COR within 5 % of e where the clamped model allows it (e ≥ 0.7); speed
-/// independence within 1 %. Meeting 5 % for low e needs a model change (β calibrated for
-/// the clamped law, or no clamp), not a looser tolerance.
+/// The engine leaves the total normal force (spring + dashpot) unclamped, as E.1/E.5 are
+/// printed, so its restitution is the input e for every e, independent of the impact speed.
+/// For comparison the table printed also gives the model with F_n clamped ≥ 0 (no
+/// adhesion), which lets the dashpot stop pulling late in the rebound: COR = 0.397 for
+/// e = 0.3, 0.550 for 0.5, 0.718 for 0.7, 0.902 for 0.9 (that is why the clamp was dropped).
 #[test]
 fn e2_restitution_matches_input_and_is_speed_independent() {
     let h = plane_hertz();
@@ -282,7 +267,7 @@ fn e2_restitution_matches_input_and_is_speed_independent() {
     // One dt for all speeds: t_c/2000 of the fastest (shortest) impact.
     let dt = h.t_c(10.0) / 2000.0;
     println!("sphere-plane COR, dt = {dt:.3e} s (t_c/2000 at 10 m/s, t_c/5000 at 0.1 m/s)");
-    println!("  e_in  COR@0.1   COR@1     COR@10    |COR-e|/e  max/min-1  model(F>=0) sim/model-1  model(no clamp)  pair COR@1  t_F/t_c@1");
+    println!("  e_in  COR@0.1   COR@1     COR@10    |COR-e|/e  max/min-1  model       sim/model-1  model(F>=0)      pair COR@1  t_F/t_c@1");
     let mut rows = Vec::new();
     for e in [0.3, 0.5, 0.7, 0.9] {
         let runs: Vec<Impact> = speeds.iter().map(|&v| plane_impact(v, e, dt)).collect();
@@ -291,31 +276,56 @@ fn e2_restitution_matches_input_and_is_speed_independent() {
         let hi = c.iter().cloned().fold(f64::MIN, f64::max);
         let lo = c.iter().cloned().fold(f64::MAX, f64::min);
         let spread = hi / lo - 1.0;
-        let model = model_cor(e, true);
-        let model_free = model_cor(e, false);
+        let model = model_cor(e, false);
+        let model_clamped = model_cor(e, true);
         let vs_model = c.iter().map(|&x| rel(x, model)).fold(0.0f64, f64::max);
         let pair = pair_impact(1.0, e, pair_hertz().t_c(1.0) / 2000.0).cor;
         println!(
-            "  {e:.1}   {:.6}  {:.6}  {:.6}  {worst:.4}     {spread:.2e}   {model:.6}    {vs_model:.2e}     {model_free:.6}         {pair:.6}    {:.4}",
+            "  {e:.1}   {:.6}  {:.6}  {:.6}  {worst:.4}     {spread:.2e}   {model:.6}    {vs_model:.2e}     {model_clamped:.6}         {pair:.6}    {:.4}",
             c[0],
             c[1],
             c[2],
             runs[1].t_force / runs[1].t_c
         );
-        rows.push((e, worst, spread, vs_model, model_free, pair, model));
+        rows.push((e, worst, spread, vs_model, pair, model));
     }
-    for (e, worst, spread, vs_model, model_free, pair, model) in rows {
-        // The reference integrator is right: without the clamp the model gives e.
-        assert!(rel(model_free, e) < 1e-4, "reference ODE off: {model_free} for e = {e}");
-        assert!(vs_model < 1e-3, "e = {e}: engine COR off the clamped model by {vs_model}");
+    for (e, worst, spread, vs_model, pair, model) in rows {
+        // The reference integrator is right: the unclamped model gives e.
+        assert!(rel(model, e) < 1e-4, "reference ODE off: {model} for e = {e}");
+        assert!(vs_model < 1e-3, "e = {e}: engine COR off the model by {vs_model}");
         assert!(rel(pair, model) < 1e-3, "e = {e}: sphere-sphere COR {pair} differs from the model {model}");
         assert!(spread < 0.01, "e = {e}: COR varies with impact speed by {spread}");
-        // For e = 0.3, 0.5 the clamped model itself is 32 % and 10 % above e (table above);
-        // the engine is held to that model by the assertion on `vs_model`.
-        if e >= 0.7 {
-            assert!(worst < 0.05, "e = {e}: COR off the input by {worst}");
-        }
+        assert!(worst < 0.05, "e = {e}: COR off the input by {worst}");
     }
+}
+
+/// Energy bookkeeping of a damped impact: kinetic + contact energy + dissipated energy must
+/// stay at the initial kinetic energy (rectangle rule on half-step velocities, dt = t_c/2000).
+#[test]
+fn e2_damped_impact_energy_balance() {
+    let h = plane_hertz();
+    let v = 1.0;
+    let mut w = world(1, 0, WorldConfig { dt: h.t_c(v) / 2000.0, ..Default::default() });
+    let g = w.add_material(grain()).unwrap();
+    let s = w.add_material(steel()).unwrap();
+    w.set_interaction(g, s, interaction(0.5, 0.5, 0.0)).unwrap();
+    let body = w.add_geometry_body(GeometryBody::at(Vec3::zeros(), s)).unwrap();
+    w.add_shape(body, Shape::Plane { point: Vec3::zeros(), normal: Vec3::z() }).unwrap();
+    w.add_sphere(SphereDesc::new(Vec3::new(0.0, 0.0, R + 1e-5), R, g).velocity(Vec3::new(0.0, 0.0, -v))).unwrap();
+    let e0 = 0.5 * sphere_mass(R) * v * v;
+    let mut worst = 0.0f64;
+    for _ in 0..4000 {
+        w.step().unwrap();
+        let d = w.diagnostics();
+        worst = worst.max(rel(d.mechanical_energy() + d.dissipated_energy, e0));
+    }
+    let d = w.diagnostics();
+    println!(
+        "damped impact e = 0.5: E0 {e0:.6e} J, KE after {:.6e} J, dissipated {:.6e} J, worst balance error {worst:.2e}",
+        d.kinetic_energy, d.dissipated_energy
+    );
+    assert!(w.diagnostics().geometry_contacts == 0, "impact not over");
+    assert!(worst < 1e-3, "energy balance off by {worst}");
 }
 
 // ----------------------------------------------------------------- friction (f)
@@ -415,7 +425,7 @@ fn f1_sliding_onset_at_tan_theta_equals_mu() {
         above.speed,
         above.acceleration
     );
-    // Sticking: only the elastic Mindlin deflection (~0.1 µm), no creep.
+    // Sticking: only the elastic Mindlin deflection (~0.2 µm), no creep.
     assert!(below.displacement.abs() < 1e-6, "tripod crept {} m below the friction angle", below.displacement);
     assert!(below.speed < 1e-5, "tripod still moving below the friction angle: {} m/s", below.speed);
     assert!(err < 0.03, "sliding acceleration off by {err}");

@@ -4,8 +4,13 @@
 //! stored displacement is turned into the current tangent plane every step (so the history
 //! follows the contact frame), grown by v_t·dt, and gives F = −S_t δ_t with
 //! S_t = 8 G* √(r* δ_n) plus E.13 damping, capped at μ F_n (E.14); when sliding, the stored
-//! displacement is rescaled so the spring alone carries μ F_n. The normal force is kept
-//! ≥ 0 (no adhesion from damping at separation).
+//! displacement is rescaled so the spring alone carries μ F_n.
+//!
+//! The total normal force (spring + dashpot) is not clamped at zero: near the end of a
+//! damped rebound the dashpot may pull briefly. That is E.1/E.5 as printed, and it is what
+//! makes the restitution equal the input e independently of the impact speed; clamping
+//! F_n ≥ 0 would raise it (measured: e = 0.3 → 0.397, e = 0.5 → 0.550). Friction and
+//! rolling resistance use max(F_n, 0).
 
 use super::{ContactInput, ContactLaw, ContactOutput};
 use crate::material::PairProps;
@@ -28,8 +33,9 @@ impl ContactLaw for HertzMindlin {
         let s_n = 2.0 * p.e_star * sqrt_rd;
         let vn = c.relative_velocity.dot(&n); // < 0 approaching
         let c_n = -DAMP * p.beta * sqrt(s_n * c.mass); // ≥ 0 since β ≤ 0
-        let f_normal = (f_spring - c_n * vn).max(0.0);
-        let mut dissipation = if f_normal > 0.0 { c_n * vn * vn } else { 0.0 };
+        let f_normal = f_spring - c_n * vn;
+        let f_press = f_normal.max(0.0);
+        let mut dissipation = c_n * vn * vn;
 
         // Tangential history: rotate into the current tangent plane, keep its length.
         let old = tangential.norm();
@@ -44,7 +50,7 @@ impl ContactLaw for HertzMindlin {
         let c_t = -DAMP * p.beta * sqrt(s_t * c.mass);
         let f_ts = -t * s_t;
         let mut f_t = f_ts - vt * c_t;
-        let limit = p.friction * f_normal;
+        let limit = p.friction * f_press;
         let ft_mag = f_t.norm();
         if ft_mag > limit {
             // Sliding: the spring carries the Coulomb force, damping is off.
@@ -64,8 +70,8 @@ impl ContactLaw for HertzMindlin {
         let w_mag = w.norm();
         if p.rolling_friction > 0.0 && w_mag > 0.0 {
             let stop = c.inertia * w_mag / c.dt;
-            let mi = (p.rolling_friction * f_normal * c.lever_i).min(stop);
-            let mj = (p.rolling_friction * f_normal * c.lever_j).min(stop);
+            let mi = (p.rolling_friction * f_press * c.lever_i).min(stop);
+            let mj = (p.rolling_friction * f_press * c.lever_j).min(stop);
             let dir = w / w_mag;
             tr_i = -dir * mi;
             tr_j = dir * mj;

@@ -87,7 +87,7 @@ pub struct ContactInput {
 pub struct ContactOutput {
     /// Force on body i at the contact point (N); the other body gets the opposite.
     pub force: Vec3,
-    /// Normal part of the force (N), ≥ 0.
+    /// Normal part of the force (N), spring + dashpot (may be slightly negative at the end of a damped rebound).
     pub normal_force: f64,
     /// Rolling-resistance torque on i (N·m).
     pub rolling_torque_i: Vec3,
