@@ -8,6 +8,7 @@
 pub mod error;
 pub mod run;
 pub mod scenario;
+pub mod verify;
 
 pub use error::LabError;
 pub use run::Run;
