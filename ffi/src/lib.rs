@@ -618,13 +618,7 @@ pub unsafe extern "C" fn maizedem_world_dt(world: *const MaizedemWorld, out_s: *
 /// MAIZEDEM_ERROR_NON_FINITE.
 #[no_mangle]
 pub unsafe extern "C" fn maizedem_world_step(world: *mut MaizedemWorld, n: u64) -> MaizedemStatus {
-    guard_mut(world, |w| {
-        let dt = w.run.dt();
-        for _ in 0..n {
-            w.run.advance(dt)?;
-        }
-        Ok(())
-    })
+    guard_mut(world, |w| Ok(w.run.step(n)?))
 }
 
 /// Advance by one communication step of `h_s` seconds, made of ceil(h/dt) equal sub-steps no

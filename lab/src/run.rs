@@ -673,6 +673,20 @@ impl Run {
         Ok(())
     }
 
+    /// Take `n` sub-steps of the nominal dt. Never allocates.
+    pub fn step(&mut self, n: u64) -> Result<()> {
+        self.world.set_dt(self.dt)?;
+        for _ in 0..n {
+            if !self.drives.is_empty() {
+                let t = self.world.time();
+                self.apply_drives(t)?;
+            }
+            self.world.step()?;
+            self.update_derived(self.dt);
+        }
+        Ok(())
+    }
+
     /// Advance to time `t` (s) (no-op when already there).
     pub fn advance_to(&mut self, t: f64) -> Result<()> {
         let h = t - self.world.time();
