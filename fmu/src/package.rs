@@ -1,0 +1,182 @@
+//! Packaging: modelDescription.xml, documentation/index.html and the binary zipped into
+//! `MaizeLab.fmu`.
+
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+use maizedem_lab::Scenario;
+
+use crate::fmi2::log::CATEGORIES;
+use crate::fmi2::spec::Model;
+use crate::fmi2::xml::{self, escape};
+use crate::model::{MaizeLab, DEFAULT_MAX_SUBSTEPS};
+
+/// FMI platform folder and shared-library suffix of the build target.
+pub fn platform() -> (&'static str, &'static str) {
+    if cfg!(target_os = "windows") {
+        ("win64", "dll")
+    } else if cfg!(target_os = "macos") {
+        ("darwin64", "dylib")
+    } else {
+        ("linux64", "so")
+    }
+}
+
+/// File name cargo gives the cdylib (`libmaizedem_fmu.so` on Linux).
+pub fn cdylib_name() -> String {
+    let (_, ext) = platform();
+    if cfg!(target_os = "windows") {
+        format!("maizedem_fmu.{ext}")
+    } else {
+        format!("libmaizedem_fmu.{ext}")
+    }
+}
+
+/// The rules of the FMU (shared by documentation/index.html; fmu/README.md says the same).
+const RULES: &str = r#"
+<h2>Communication steps</h2>
+<p>The engine steps at a fixed internal time step <code>dt_used</code> (the <code>dt</code> parameter, or 0 = the
+scenario's own: <code>numerics.dt</code>, or <code>dt_safety</code> &times; the stability limit). A communication step
+of length <i>h</i> is taken as <b>n = ceil(h/dt_used &minus; 1e-9) equal sub-steps of h/n &le; dt_used</b>, so any
+<i>h</i> &gt; 0 is accepted (canHandleVariableCommunicationStepSize = true) and the FMU lands exactly on every
+communication point. Inputs are held constant over a communication step (canInterpolateInputs = false).</p>
+<ul>
+<li><i>h</i> &le; 0, NaN or infinite &rarr; fmi2Error.</li>
+<li>A step that needs more than <code>max_substeps</code> sub-steps (default MAX_SUBSTEPS) is refused with fmi2Discard; nothing is
+computed, the instance is in state stepFailed at the same time: roll back with fmi2SetFMUstate and use shorter steps.</li>
+<li>currentCommunicationPoint must equal the FMU's time (relative tolerance 1e-9); a step may not end after a
+defined stopTime &rarr; fmi2Error.</li>
+<li>An engine failure inside the step (capacity exceeded, state became non-finite, ...) &rarr; fmi2Discard: the
+run stopped at its last good sub-step, fmi2GetRealStatus(fmi2LastSuccessfulTime) tells when; the instance is in
+state stepFailed (roll back with fmi2SetFMUstate, or terminate).</li>
+</ul>
+<h2>Parameters, inputs and outputs</h2>
+<ul>
+<li><code>scenario</code>: a built-in name or the path of a scenario .toml file (relative to the importer's working directory).</li>
+<li><code>overrides</code>: <code>name=value;name=value</code> with the scenario's parameter names
+(e.g. <code>bond_class.beam.youngs_modulus=2e9;numerics.dt_safety=0.3</code>), applied with Scenario::set_parameter.</li>
+<li><code>seed</code>: seed of the bond-strength stream (negative = the scenario's own).</li>
+<li><code>input_1..input_8</code>: the scenario's inputs in their order (<code>input_names</code>, <code>input_units</code>).
+An input not set before fmi2ExitInitializationMode takes the scenario's start value. Unused slots are ignored.
+Setting an input to the value it already has is not re-applied (velocity inputs act as one-shot kinematic changes).</li>
+<li><code>probe_1..probe_8</code>: the scenario's probes in their order (<code>probe_names</code>, <code>probe_units</code>);
+<code>broken_bonds_class_1..8</code>: its bond classes (<code>class_names</code>). Unused slots read 0.</li>
+<li><code>checks</code>: the analytic answers of a verification scenario at <i>t</i> = <code>duration</code>, as
+<code>variable=expected:tolerance;...</code> with FMU variable names and an absolute tolerance.</li>
+</ul>
+<h2>Errors</h2>
+<p>Every failure is logged through the importer's logger (category logStatusError, logStatusDiscard, ...) with a
+message naming the problem. fmi2Instantiate returns NULL on a wrong GUID, fmuType = fmi2ModelExchange or a missing
+logger. fmi2Error puts the instance into state <i>error</i>, as the standard says: then only fmi2Get* (diagnosis),
+fmi2SetFMUstate (roll back to a state taken earlier), fmi2Reset, fmi2FreeInstance and the FMU-state functions are
+accepted. A call out of the standard's order, an unknown value reference, a NaN/infinite Real, a bad scenario file, a
+time step above the stability limit, a capacity exceeded at build and a corrupted serialized state all give fmi2Error.
+A panic inside the engine gives fmi2Fatal. Logging never allocates; fmi2DoStep does not allocate.</p>
+<h2>FMU state</h2>
+<p>fmi2GetFMUstate/fmi2SetFMUstate/fmi2FreeFMUstate and fmi2SerializedFMUstateSize/fmi2SerializeFMUstate/
+fmi2DeSerializeFMUstate are supported: the state holds the parameters, the inputs, the time, the mode and the whole
+engine state, so a restored instance continues bit-identically (also in another instance or process). The serialized
+form starts with <code>MZFMUST1</code>, carries the GUID and ends with an FNV-1a-64 checksum; a corrupted or foreign
+state is rejected with fmi2Error.</p>
+"#;
+
+fn documentation() -> String {
+    let info = MaizeLab::info();
+    let mut h = String::new();
+    let _ = write!(
+        h,
+        "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{name}</title>\n<style>body{{font-family:sans-serif;max-width:70em;margin:auto}}table{{border-collapse:collapse}}td,th{{border:1px solid #aaa;padding:2px 6px;vertical-align:top}}</style></head><body>\n<h1>{name} {ver}</h1>\n<p>{desc}</p>\n<p>FMI 2.0 Co-Simulation, modelIdentifier <code>{id}</code>, GUID <code>{guid}</code>.</p>\n",
+        name = escape(info.model_name),
+        ver = escape(info.version),
+        desc = escape(info.description),
+        id = escape(info.model_identifier),
+        guid = escape(MaizeLab::guid())
+    );
+    h.push_str(&RULES.replace("MAX_SUBSTEPS", &DEFAULT_MAX_SUBSTEPS.to_string()));
+    let _ = writeln!(h, "<h2>Capability flags</h2>\n<ul>");
+    for (k, v) in xml::capability_flags::<MaizeLab>() {
+        let _ = writeln!(h, "<li><code>{k}=\"{}\"</code></li>", escape(&v));
+    }
+    let _ = writeln!(h, "</ul>\n<h2>Log categories</h2>\n<ul>");
+    for (n, _, d) in CATEGORIES {
+        let _ = writeln!(h, "<li><code>{n}</code>: {}</li>", escape(d));
+    }
+    let _ = writeln!(
+        h,
+        "</ul><p>With loggingOn = fmi2False at instantiation only the status categories are on; fmi2SetDebugLogging changes them.</p>\n<h2>Variables</h2>"
+    );
+    h.push_str(&xml::html_variable_table::<MaizeLab>());
+    let _ = writeln!(h, "<h2>Built-in scenarios</h2>\n<table><tr><th>scenario</th><th>description</th><th>duration (s)</th><th>inputs</th><th>probes</th></tr>");
+    for name in Scenario::builtin_names() {
+        match Scenario::builtin(name) {
+            Ok(s) => {
+                let ins: Vec<String> = s.inputs().iter().enumerate().map(|(i, x)| format!("input_{} = {} ({})", i + 1, x.name, x.unit)).collect();
+                let std = [
+                    "time",
+                    "kinetic_energy",
+                    "bond_energy",
+                    "contact_energy",
+                    "dissipated_energy",
+                    "broken_bonds",
+                    "contacts",
+                    "geometry_contacts",
+                    "tool_displacement",
+                    "tool_force",
+                    "tool_work",
+                ];
+                let probes: Vec<String> = s
+                    .outputs()
+                    .iter()
+                    .filter(|o| !std.contains(&o.name.as_str()) && !o.name.starts_with("broken_bonds."))
+                    .enumerate()
+                    .map(|(i, o)| format!("probe_{} = {} ({})", i + 1, o.name, o.unit))
+                    .collect();
+                let _ = writeln!(
+                    h,
+                    "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+                    escape(name),
+                    escape(s.description()),
+                    s.duration(),
+                    escape(&ins.join(", ")),
+                    escape(&probes.join(", "))
+                );
+            }
+            Err(e) => {
+                let _ = writeln!(h, "<tr><td><code>{}</code></td><td colspan=4>{}</td></tr>", escape(name), escape(&e.to_string()));
+            }
+        }
+    }
+    let _ = writeln!(h, "</table>\n</body></html>");
+    h
+}
+
+/// Write `<out_dir>/MaizeLab.fmu` from the cdylib at `so`: modelDescription.xml,
+/// binaries/&lt;platform&gt;/MaizeLab.&lt;ext&gt;, documentation/index.html. Returns its path.
+pub fn write_fmu(so: &Path, out_dir: &Path) -> Result<PathBuf, String> {
+    let info = MaizeLab::info();
+    xml::check_table::<MaizeLab>()?;
+    let binary = std::fs::read(so).map_err(|e| format!("cannot read the FMU binary {}: {e}", so.display()))?;
+    std::fs::create_dir_all(out_dir).map_err(|e| format!("cannot create {}: {e}", out_dir.display()))?;
+    let path = out_dir.join(format!("{}.fmu", info.model_identifier));
+    let tmp = out_dir.join(format!(".{}.fmu.tmp", info.model_identifier));
+    let f = std::fs::File::create(&tmp).map_err(|e| format!("cannot create {}: {e}", tmp.display()))?;
+    let (plat, ext) = platform();
+    let entries: Vec<(String, Vec<u8>, u32)> = vec![
+        ("modelDescription.xml".into(), xml::model_description::<MaizeLab>().into_bytes(), 0o644),
+        (format!("binaries/{plat}/{}.{ext}", info.model_identifier), binary, 0o755),
+        ("documentation/index.html".into(), documentation().into_bytes(), 0o644),
+    ];
+    let mut z = zip::ZipWriter::new(f);
+    let err = |e: zip::result::ZipError| format!("zip: {e}");
+    for (name, data, mode) in &entries {
+        let opts = zip::write::SimpleFileOptions::default()
+            .compression_method(zip::CompressionMethod::Deflated)
+            .unix_permissions(*mode);
+        z.start_file(name.as_str(), opts).map_err(err)?;
+        z.write_all(data).map_err(|e| format!("zip: {e}"))?;
+    }
+    z.finish().map_err(err)?;
+    std::fs::rename(&tmp, &path).map_err(|e| format!("cannot move {} to {}: {e}", tmp.display(), path.display()))?;
+    Ok(path)
+}

@@ -1,0 +1,120 @@
+"""Fixtures of the MaizeLab FMU tests.
+
+The FMU is built once per session with the project's build command
+(``cargo run -p maizedem-fmu --bin build-fmu --release -- out/fmu``; cargo honours
+CARGO_TARGET_DIR), unless MAIZELAB_FMU names an already built .fmu.
+"""
+
+import os
+import pathlib
+import shutil
+import subprocess
+import tempfile
+from ctypes import byref
+
+import pytest
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+)
+from fmpy import calloc, free
+from fmpy.logging import addLoggerProxy
+
+REPO = pathlib.Path(__file__).resolve().parents[2]
+SCENARIOS = pathlib.Path(__file__).resolve().parent / "scenarios"
+
+
+@pytest.fixture(scope="session")
+def fmu_path():
+    given = os.environ.get("MAIZELAB_FMU")
+    if given:
+        return pathlib.Path(given).resolve()
+    out = REPO / "out" / "fmu"
+    cmd = ["cargo", "run", "--quiet", "--release", "-p", "maizedem-fmu", "--bin", "build-fmu", "--", str(out)]
+    r = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True)
+    assert r.returncode == 0, f"build-fmu failed:\n{r.stdout}\n{r.stderr}"
+    path = pathlib.Path(r.stdout.strip().splitlines()[-1])
+    if not path.is_absolute():
+        path = REPO / path
+    assert path.is_file(), path
+    return path
+
+
+@pytest.fixture(scope="session")
+def md(fmu_path):
+    return read_model_description(str(fmu_path))
+
+
+@pytest.fixture(scope="session")
+def vr(md):
+    return {v.name: v.valueReference for v in md.modelVariables}
+
+
+@pytest.fixture(scope="session")
+def unzipdir(fmu_path):
+    d = extract(str(fmu_path))
+    yield pathlib.Path(d)
+    shutil.rmtree(d, ignore_errors=True)
+
+
+class Instance:
+    """An FMU2Slave with a logger that records (status, category, message)."""
+
+    def __init__(self, md, unzipdir, logging_on=False, guid=None, name="test", instantiate=True):
+        self.messages = []
+        self.freed = False
+
+        def log(env, instance, status, category, message):
+            self.messages.append((status, category.decode(), message.decode("utf-8", "replace")))
+
+        self._log_fn = fmi2CallbackLoggerTYPE(log)
+        self.callbacks = fmi2CallbackFunctions()
+        self.callbacks.logger = self._log_fn
+        self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        addLoggerProxy(byref(self.callbacks))
+        self.slave = FMU2Slave(
+            guid=guid or md.guid, unzipDirectory=str(unzipdir), modelIdentifier="MaizeLab", instanceName=name
+        )
+        if instantiate:
+            self.slave.instantiate(callbacks=self.callbacks, loggingOn=logging_on)
+
+    def __getattr__(self, name):
+        return getattr(self.slave, name)
+
+    def logged(self, *words, status=None):
+        """Whether one message contains every word (and has the status, if given)."""
+        return any(
+            all(w in m for w in words) and (status is None or s == status) for s, _, m in self.messages
+        )
+
+    def free(self):
+        if not self.freed:
+            self.freed = True
+            self.slave.freeInstance()
+
+
+@pytest.fixture
+def make(md, unzipdir):
+    made = []
+
+    def f(**kw):
+        inst = Instance(md, unzipdir, **kw)
+        made.append(inst)
+        return inst
+
+    yield f
+    for inst in made:
+        if inst.slave.component and not inst.freed:
+            inst.free()
+
+
+@pytest.fixture(scope="session")
+def tmpdir_session():
+    d = tempfile.mkdtemp(prefix="maizelab-test-")
+    yield pathlib.Path(d)
+    shutil.rmtree(d, ignore_errors=True)
