@@ -117,6 +117,8 @@ fn main() {
             }
         }
     }
+    // Pairs held by an intact bond stay out of the list: the ring and axial bonds of rings ≥ 1.
+    let verlet_pairs = verlet_pairs - 2 * (rings - 1) * N_PER_RING;
     // The stalk barely moves (sub-µm), so the list size does not change; 1 % headroom.
     let contacts_cap = verlet_pairs + verlet_pairs / 100 + 16;
 
@@ -187,7 +189,7 @@ fn main() {
     println!("  set-up {setup_s:.3} s; timed loop {loop_s:.4} s");
     println!("  {pps:.4e} particle-steps/s, {bps:.4e} bond-steps/s, {:.1} ns per step per particle", loop_s / (n as f64 * steps as f64) * 1e9);
     println!(
-        "  candidates {} (bonded pairs included), contacts {}, rebuilds {} (timed {}), intact bonds {}",
+        "  candidates {} (pairs held by intact bonds excluded), contacts {}, rebuilds {} (timed {}), intact bonds {}",
         d.contact_candidates,
         d.contacts,
         d.rebuilds[0],
@@ -212,7 +214,7 @@ fn main() {
 \"cap_contacts\": {}, \"skin\": {:e}}}",
         VERSION,
         d.contact_candidates,
-        d.contact_candidates as usize - w.pairs().iter().filter(|p| p.bond != NONE).count(),
+        d.contact_candidates,
         d.rebuilds[0],
         d.rebuilds[0] - rebuilds_before,
         d.contacts,

@@ -8,7 +8,7 @@
 //! Layout: magic, version, counts, payload, FNV-1a checksum; all little-endian.
 
 use crate::body::{Clump, Motion, Particle};
-use crate::bond::{Bond, BondStatus, BondStiffness, BondStresses, FailureMode, LocalLoad, PlasticState};
+use crate::bond::{Bond, BondStatus, BondStiffness, FailureMode, LocalLoad, PlasticState};
 use crate::contact::{Pair, WallPair};
 use crate::diagnostics::Diagnostics;
 use crate::error::{Error, Result};
@@ -16,7 +16,7 @@ use crate::geometry::GeometryBody;
 use crate::math::{Quat, Quaternion, Vec3};
 
 const MAGIC: u64 = 0x4d41_495a_4544_454d; // "MAIZEDEM"
-const VERSION: u32 = 1;
+const VERSION: u32 = 2;
 
 /// Error for a snapshot that does not fit, or does not belong to this world.
 #[inline]
@@ -250,9 +250,6 @@ impl Snap for Bond {
         w.v(&self.load.force_b);
         w.v(&self.load.moment_a);
         w.v(&self.load.moment_b);
-        w.f(self.stresses.tensile);
-        w.f(self.stresses.compressive);
-        w.f(self.stresses.shear);
         w.u64(self.broken_at_step);
     }
     fn get(r: &mut Reader) -> Result<Self> {
@@ -287,9 +284,8 @@ impl Snap for Bond {
             accumulated_rotation: r.f()?,
         };
         let load = LocalLoad { force_b: r.v()?, moment_a: r.v()?, moment_b: r.v()? };
-        let stresses = BondStresses { tensile: r.f()?, compressive: r.f()?, shear: r.f()? };
         let broken_at_step = r.u64()?;
-        Ok(Bond { a, b, class, status, frame_in_a, frame_in_b, stiffness, strength, plastic, load, stresses, broken_at_step })
+        Ok(Bond { a, b, class, status, frame_in_a, frame_in_b, stiffness, strength, plastic, load, broken_at_step })
     }
 }
 
@@ -297,12 +293,11 @@ impl Snap for Pair {
     fn put(&self, w: &mut Writer) {
         w.u32(self.i);
         w.u32(self.j);
-        w.u32(self.bond);
         w.u32(self.touching as u32);
         w.v(&self.tangential);
     }
     fn get(r: &mut Reader) -> Result<Self> {
-        Ok(Pair { i: r.u32()?, j: r.u32()?, bond: r.u32()?, touching: r.u32()? != 0, tangential: r.v()? })
+        Ok(Pair { i: r.u32()?, j: r.u32()?, touching: r.u32()? != 0, tangential: r.v()? })
     }
 }
 

@@ -70,7 +70,7 @@ pub fn write_bonds<S: Storage, W: Write>(w: &World<S>, out: &mut W) -> io::Resul
     }
     writeln!(out, "SCALARS tensile_stress double 1\nLOOKUP_TABLE default")?;
     for b in bs {
-        writeln!(out, "{:e}", if b.is_intact() { b.stresses.tensile } else { 0.0 })?;
+        writeln!(out, "{:e}", if b.is_intact() { b.stresses().tensile } else { 0.0 })?;
     }
     Ok(())
 }

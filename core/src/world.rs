@@ -116,6 +116,9 @@ pub struct World<S: Storage> {
     stability: Option<StabilityLimit>,
     /// `bond_order` is sorted for the current bonds.
     order_valid: bool,
+    /// Bonds whose stress reached their strength in the bond stage of this step.
+    pending_breaks: HVec<(u32, FailureMode), 256>,
+    pending_overflow: bool,
 }
 
 impl<S: Storage> World<S> {
@@ -163,6 +166,8 @@ impl<S: Storage> World<S> {
             r_max: 0.0,
             stability: None,
             order_valid: true,
+            pending_breaks: HVec::new(),
+            pending_overflow: false,
         })
     }
 
@@ -729,7 +734,11 @@ impl<S: Storage> World<S> {
         let mut energy = 0.0;
         let mut dissipated = 0.0;
         let mut intact = 0u32;
-        for b in self.bonds.as_mut_slice() {
+        let pending = &mut self.pending_breaks;
+        let overflow = &mut self.pending_overflow;
+        pending.clear();
+        *overflow = false;
+        for (k, b) in self.bonds.as_mut_slice().iter_mut().enumerate() {
             if !b.is_intact() {
                 continue;
             }
@@ -740,13 +749,20 @@ impl<S: Storage> World<S> {
             let class = &classes[b.class as usize];
             let resp = bond::respond(class, &b.stiffness, &def, &mut b.plastic);
             b.load = resp.load;
-            b.stresses = breakage::stresses(&b.stiffness, &resp.load);
+            if class.can_break() {
+                if let Some(mode) = breakage::check(&breakage::stresses(&b.stiffness, &resp.load), &b.strength) {
+                    if pending.push((k as u32, mode)).is_err() {
+                        *overflow = true;
+                    }
+                }
+            }
             energy += resp.strain_energy;
             dissipated += resp.plastic_work;
             // Loads on the particles: A gets +F_B (see LocalLoad), B gets −F_B.
-            let f = frame.transform_vector(&resp.load.force_b);
-            let ta = -frame.transform_vector(&resp.load.moment_a);
-            let tb = -frame.transform_vector(&resp.load.moment_b);
+            let r = frame.to_rotation_matrix();
+            let f = r * resp.load.force_b;
+            let ta = -(r * resp.load.moment_a);
+            let tb = -(r * resp.load.moment_b);
             let iota = class.damping;
             let pa = &mut ps[ia];
             pa.force += f;
@@ -768,14 +784,10 @@ impl<S: Storage> World<S> {
         let s = self.config.density_scale;
         let ps = self.particles.as_mut_slice();
         let cs = self.clumps.as_slice();
-        let bonds = self.bonds.as_slice();
         let mut energy = 0.0;
         let mut power = 0.0;
         let mut touching = 0u32;
         for pair in self.pairs.as_mut_slice() {
-            if pair.bond != NONE && bonds[pair.bond as usize].is_intact() {
-                continue;
-            }
             let (i, j) = (pair.i as usize, pair.j as usize);
             let (a, b) = (&ps[i], &ps[j]);
             let delta = a.position - b.position;
@@ -947,40 +959,53 @@ impl<S: Storage> World<S> {
         d.kinetic_energy = e1.kinetic + e2.kinetic;
     }
 
-    /// Stage 5: break bonds whose stress of this step reached their strength.
+    /// Stage 5: break bonds whose stress of this step reached their strength (found by
+    /// stage 2; a full rescan only if more broke in one step than the pending list holds).
     fn update_bonds(&mut self, d: &mut Diagnostics) {
-        let step = d.step;
-        let mut any = false;
-        for b in self.bonds.as_mut_slice() {
-            if !b.is_intact() {
-                continue;
-            }
-            if let Some(mode) = breakage::check(&b.stresses, &b.strength) {
-                b.status = BondStatus::Broken(mode);
-                b.broken_at_step = step;
-                d.broken_this_step += 1;
-                if (b.class as usize) < MAX_BOND_CLASSES {
-                    d.broken_per_class[b.class as usize] += 1;
+        if self.pending_breaks.is_empty() && !self.pending_overflow {
+            return;
+        }
+        if self.pending_overflow {
+            for k in 0..self.bonds.len() {
+                let b = &self.bonds.as_slice()[k];
+                if b.is_intact() && self.classes[b.class as usize].can_break() {
+                    if let Some(mode) = breakage::check(&b.stresses(), &b.strength) {
+                        self.break_bond(k, mode, d);
+                    }
                 }
-                let m = match mode {
-                    FailureMode::Tension => 0,
-                    FailureMode::Compression => 1,
-                    FailureMode::Shear => 2,
-                };
-                d.broken_per_mode[m] += 1;
-                let l = &b.load;
-                let k = &b.stiffness;
-                // Elastic energy of the bond at break (axial + shear/bending + torsion).
-                let e_axial = 0.5 * l.axial() * l.axial() / k.k1;
-                let e_rest = 0.5 * (l.moment_a.norm_squared() + l.moment_b.norm_squared()) / k.k5.max(k.k4);
-                d.released_energy += e_axial + e_rest;
-                any = true;
+            }
+        } else {
+            for i in 0..self.pending_breaks.len() {
+                let (k, mode) = self.pending_breaks[i];
+                self.break_bond(k as usize, mode, d);
             }
         }
-        if any {
-            // The cached stability limit stays valid: breaking only lowers stiffness.
-            d.bonds_intact -= d.broken_this_step;
+        self.pending_breaks.clear();
+        self.pending_overflow = false;
+        // The pair now touches by Hertz–Mindlin: it must enter the Verlet list. (The cached
+        // stability limit stays valid: breaking only lowers stiffness.)
+        self.lists_stale = true;
+    }
+
+    /// Break bond `k` in `mode` for good and count it.
+    fn break_bond(&mut self, k: usize, mode: FailureMode, d: &mut Diagnostics) {
+        let b = &mut self.bonds.as_mut_slice()[k];
+        b.status = BondStatus::Broken(mode);
+        b.broken_at_step = d.step;
+        d.broken_this_step += 1;
+        d.bonds_intact -= 1;
+        if (b.class as usize) < MAX_BOND_CLASSES {
+            d.broken_per_class[b.class as usize] += 1;
         }
+        d.broken_per_mode[match mode {
+            FailureMode::Tension => 0,
+            FailureMode::Compression => 1,
+            FailureMode::Shear => 2,
+        }] += 1;
+        // Elastic energy of the bond at break (axial + bending/torsion, to first order).
+        let (l, st) = (&b.load, &b.stiffness);
+        d.released_energy += 0.5 * l.axial() * l.axial() / st.k1
+            + 0.5 * (l.moment_a.norm_squared() + l.moment_b.norm_squared()) / st.k5.max(st.k4);
     }
 
     // --------------------------------------------------------------- internals
@@ -1239,7 +1264,7 @@ impl<S: Storage> World<S> {
             }
             for _ in 0..n_pairs {
                 let p = Pair::get(&mut dry)?;
-                if p.j as usize >= self.particles.len() || (p.bond != NONE && p.bond as usize >= self.bonds.len()) {
+                if p.j as usize >= self.particles.len() {
                     return Err(Error::BufferMismatch { what: "snapshot pair refers to a missing particle" });
                 }
             }

@@ -94,12 +94,12 @@ fn no_allocation_while_stepping() {
 
 #[test]
 fn contact_overflow_is_reported_and_nothing_changes() {
-    let mut w = column(8);
+    let mut w = column(4);
     let before = w.state_hash();
     match w.step() {
-        Err(Error::CapacityExceeded { store: Store::Contacts, capacity: 8, needed }) => {
-            println!("contacts needed {needed}, capacity 8");
-            assert!(needed > 8);
+        Err(Error::CapacityExceeded { store: Store::Contacts, capacity: 4, needed }) => {
+            println!("contacts needed {needed}, capacity 4");
+            assert!(needed > 4);
         }
         other => panic!("expected a contact-capacity error, got {other:?}"),
     }

@@ -23,23 +23,34 @@ pub struct LocalDeformation {
 }
 
 /// Local deformation of `bond` and its current local frame (local → world).
+///
+/// Worked in end A's frame: with rel = A⁻¹B and h = √rel (the mean frame seen from A),
+/// the local frame seen from A is L = arc(h·x̂ → A⁻¹·chord)·h, so θ_A = log(L⁻¹) and
+/// θ_B = log(L⁻¹·rel) — one quaternion product fewer than working in world axes.
 #[inline]
 pub fn deformation(bond: &Bond, pa: &Vec3, qa: &Quat, pb: &Vec3, qb: &Quat) -> (LocalDeformation, Quat) {
     let frame_a = qa * bond.frame_in_a;
     let frame_b = qb * bond.frame_in_b;
-    let mean = frame_a * quat_half(&(frame_a.inverse() * frame_b));
+    let rel = frame_a.inverse() * frame_b;
+    let h = quat_half(&rel);
     let d = pb - pa;
     let length = d.norm();
-    let chord = d / length;
-    let mean_x = mean * Vec3::x();
-    let frame = shortest_arc(&mean_x, &chord) * mean;
-    let inv = frame.inverse();
+    let chord_in_a = frame_a.inverse_transform_vector(&(d / length));
+    // h·x̂ is the first column of h's rotation matrix.
+    let q = h.quaternion();
+    let hx = Vec3::new(
+        1.0 - 2.0 * (q.j * q.j + q.k * q.k),
+        2.0 * (q.i * q.j + q.w * q.k),
+        2.0 * (q.i * q.k - q.w * q.j),
+    );
+    let local = shortest_arc(&hx, &chord_in_a) * h;
+    let inv = local.inverse();
     let def = LocalDeformation {
         elongation: length - bond.stiffness.length,
-        rotation_a: rotation_vector(&(inv * frame_a)),
-        rotation_b: rotation_vector(&(inv * frame_b)),
+        rotation_a: rotation_vector(&inv),
+        rotation_b: rotation_vector(&(inv * rel)),
     };
-    (def, frame)
+    (def, frame_a * local)
 }
 
 /// Bond frame at formation (x along A→B), and its expression in each particle's body frame.

@@ -56,6 +56,12 @@ pub struct BondClass {
 }
 
 impl BondClass {
+    /// True when some failure mode has a finite strength (bonds of this class can break).
+    #[inline]
+    pub fn can_break(&self) -> bool {
+        self.tensile_strength.is_finite() || self.compressive_strength.is_finite() || self.shear_strength.is_finite()
+    }
+
     /// An elastic, unbreakable class with modulus `e` (Pa) and Poisson ratio `nu`, Λ = 1,
     /// no damping.
     pub fn elastic(e: f64, nu: f64) -> Self {
@@ -188,7 +194,7 @@ impl LocalLoad {
     /// Magnitude of the shear force (N).
     #[inline]
     pub fn shear(&self) -> f64 {
-        libm::hypot(self.force_b.y, self.force_b.z)
+        libm::sqrt(self.force_b.y * self.force_b.y + self.force_b.z * self.force_b.z)
     }
 }
 
@@ -242,8 +248,6 @@ pub struct Bond {
     pub plastic: PlasticState,
     /// Loads of the last evaluation (local frame).
     pub load: LocalLoad,
-    /// Stresses of the last evaluation.
-    pub stresses: BondStresses,
     /// Step at which it broke (or u64::MAX).
     pub broken_at_step: u64,
 }
@@ -261,7 +265,6 @@ impl Bond {
         strength: [0.0; 3],
         plastic: PlasticState::ZERO,
         load: LocalLoad { force_b: Vec3::new(0.0, 0.0, 0.0), moment_a: Vec3::new(0.0, 0.0, 0.0), moment_b: Vec3::new(0.0, 0.0, 0.0) },
-        stresses: BondStresses { tensile: 0.0, compressive: 0.0, shear: 0.0 },
         broken_at_step: u64::MAX,
     };
 
@@ -269,6 +272,12 @@ impl Bond {
     #[inline]
     pub fn is_intact(&self) -> bool {
         matches!(self.status, BondStatus::Intact)
+    }
+
+    /// Stresses (E.37, E.40, E.43) of the last evaluation's loads.
+    #[inline]
+    pub fn stresses(&self) -> BondStresses {
+        breakage::stresses(&self.stiffness, &self.load)
     }
 
     /// Sort key of the particle pair (smaller index in the high half).

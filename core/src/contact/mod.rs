@@ -9,15 +9,14 @@ pub mod hertz_mindlin;
 use crate::material::PairProps;
 use crate::math::Vec3;
 
-/// A particle–particle contact candidate of the Verlet list, with its history.
+/// A particle–particle contact candidate of the Verlet list, with its history. Pairs held
+/// by an intact bond are not in the list (a bond breaking triggers a rebuild).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Pair {
     /// First particle (i < j).
     pub i: u32,
     /// Second particle.
     pub j: u32,
-    /// Bond joining the pair, or [`NONE`](crate::body::NONE); an intact bond excludes contact.
-    pub bond: u32,
     /// Stored tangential displacement (m), world frame (Mindlin history).
     pub tangential: Vec3,
     /// In contact at the last evaluation.
@@ -26,7 +25,7 @@ pub struct Pair {
 
 impl Pair {
     /// An unused slot.
-    pub const EMPTY: Pair = Pair { i: 0, j: 0, bond: u32::MAX, tangential: Vec3::new(0.0, 0.0, 0.0), touching: false };
+    pub const EMPTY: Pair = Pair { i: 0, j: 0, tangential: Vec3::new(0.0, 0.0, 0.0), touching: false };
     /// Sort key.
     #[inline]
     pub fn key(&self) -> u64 {

@@ -149,8 +149,15 @@ where
         }
         let reach = a.radius + b.radius + skin;
         if (a.position - b.position).norm_squared() < reach * reach {
-            needed += 1;
             let (i, j) = (i.min(j) as u32, i.max(j) as u32);
+            // An intact bond excludes contact: leave the pair out of the list.
+            let key = crate::bond::pair_key(i, j);
+            if let Ok(k) = bond_order.binary_search_by_key(&key, |&o| bonds[o as usize].key()) {
+                if bonds[bond_order[k] as usize].is_intact() {
+                    return;
+                }
+            }
+            needed += 1;
             let _ = fresh.push(Pair { i, j, ..Pair::EMPTY });
         }
     });
@@ -161,8 +168,6 @@ where
     // Carry history over (both lists sorted by key).
     let old = list.as_slice();
     let mut k = 0;
-    // Bonds sorted by key, for the bond index of each pair.
-    let mut kb = 0;
     for p in fresh.as_mut_slice() {
         let key = p.key();
         while k < old.len() && old[k].key() < key {
@@ -171,12 +176,6 @@ where
         if k < old.len() && old[k].key() == key {
             p.tangential = old[k].tangential;
             p.touching = old[k].touching;
-        }
-        while kb < bond_order.len() && bonds[bond_order[kb] as usize].key() < key {
-            kb += 1;
-        }
-        if kb < bond_order.len() && bonds[bond_order[kb] as usize].key() == key {
-            p.bond = bond_order[kb];
         }
     }
     core::mem::swap(list, fresh);
