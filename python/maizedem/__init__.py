@@ -1,0 +1,1 @@
+"""maizedem Python side: drives the MaizeLab FMU with fmpy (no physics here)."""
