@@ -609,10 +609,7 @@ impl<S: Storage> World<S> {
         self.contact_forces(&mut d);
         self.geometry_forces(&mut d);
         self.gather_clump_forces();
-        self.bond_damping(&mut d);
-        if let Some(i) = self.particles.as_slice().iter().position(|p| !is_finite(&p.force) || !is_finite(&p.torque)) {
-            return Err(Error::NonFiniteState { particle: i });
-        }
+        self.bond_damping(&mut d)?;
         self.integrate(&mut d);
         self.update_bonds(&mut d);
         d.step += 1;
@@ -920,10 +917,15 @@ impl<S: Storage> World<S> {
     /// bonded particle (or clump): F_d,k = −ι |F_k| sign(v_k) per component. Applied per
     /// bond instead, it would act like dry friction (ι·|F_bond| can exceed the unbalanced
     /// force) and stop a loaded structure short of equilibrium.
-    fn bond_damping(&mut self, d: &mut Diagnostics) {
+    ///
+    /// The same pass refuses non-finite forces (a blow-up) before anything moves.
+    fn bond_damping(&mut self, d: &mut Diagnostics) -> Result<()> {
         let dt = self.config.dt;
         let mut dissipated = 0.0;
-        for p in self.particles.as_mut_slice() {
+        for (i, p) in self.particles.as_mut_slice().iter_mut().enumerate() {
+            if !(is_finite(&p.force) && is_finite(&p.torque)) {
+                return Err(Error::NonFiniteState { particle: i });
+            }
             if p.damping > 0.0 && p.motion == Motion::Free {
                 let fd = damp(&p.force, &p.velocity, p.damping);
                 let td = damp(&p.torque, &p.angular_velocity, p.damping);
@@ -945,6 +947,7 @@ impl<S: Storage> World<S> {
             }
         }
         d.dissipated_energy += dissipated;
+        Ok(())
     }
 
     /// Stage 4: advance particles, clumps (and their members) and geometry.

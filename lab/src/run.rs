@@ -771,7 +771,7 @@ fn bond_value(b: &maizedem_core::Bond, q: BondQuantity) -> f64 {
         BondQuantity::Axial => b.load.axial(),
         BondQuantity::Shear => b.load.shear(),
         BondQuantity::Moment => b.load.moment_a.norm().max(b.load.moment_b.norm()),
-        BondQuantity::Tensile => b.stresses.tensile,
+        BondQuantity::Tensile => b.stresses().tensile,
         BondQuantity::Intact => 1.0,
     }
 }
