@@ -68,7 +68,8 @@ impl Default for WorldConfig {
 pub struct StabilityLimit {
     /// Rayleigh time of the smallest particle (Eq. 2.5), with density scaling.
     pub rayleigh: f64,
-    /// 2/ω_max of the bonded network (block-Gershgorin bound).
+    /// 2/ω_max of the bonded network (block-Gershgorin bound); with explicit Euler
+    /// times ι_min/π (ι_min the weakest bond damping; 0 without damping: refused).
     pub bond: f64,
 }
 
@@ -475,6 +476,12 @@ impl<S: Storage> World<S> {
 
     // ------------------------------------------------------------- run control
 
+    /// Set the integration scheme (the stability limit depends on it).
+    pub fn set_integrator(&mut self, scheme: Integrator) {
+        self.config.integrator = scheme;
+        self.stability = None;
+    }
+
     /// Set the time step (s); checked against the stability limit at the next step.
     pub fn set_dt(&mut self, dt: f64) -> Result<()> {
         check_finite("dt", dt, true)?;
@@ -579,13 +586,21 @@ impl<S: Storage> World<S> {
             let m = &self.materials[p.material as usize];
             rayleigh = rayleigh.min(timestep::rayleigh(p.radius, m, s));
         }
-        let bond = timestep::bond_stability_limit(
+        let mut bond = timestep::bond_stability_limit(
             self.particles.as_slice(),
             self.clumps.as_slice(),
             self.bonds.as_slice(),
             s,
             &mut self.particle_scratch,
         );
+        if self.config.integrator == Integrator::ExplicitEuler && bond.is_finite() {
+            // Forward Euler amplifies an undamped oscillation every step by ~1 + (ω dt)²/2;
+            // the non-viscous damping removes ~ι of it per half cycle. Stable while
+            // π ω dt < 2 ι, i.e. dt < (ι/π) · (2/ω): scale the bound by the weakest damping.
+            let classes = &self.classes;
+            let iota = self.bonds.as_slice().iter().filter(|b| b.is_intact()).fold(f64::INFINITY, |m, b| m.min(classes[b.class as usize].damping));
+            bond *= iota / core::f64::consts::PI;
+        }
         let lim = StabilityLimit { rayleigh, bond };
         self.stability = Some(lim);
         lim

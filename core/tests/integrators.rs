@@ -176,3 +176,31 @@ fn vtk_files_describe_particles_and_bonds() {
     assert!(radius_block.iter().all(|l| (l.parse::<f64>().unwrap() - R).abs() < 1e-15));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Forward Euler is unstable for an undamped bond at any dt: the limit says so (zero), and
+/// with damping ι it is ι/π of the symplectic limit — and stepping at that limit stays bounded.
+#[test]
+fn explicit_euler_needs_bond_damping() {
+    let make = |iota: f64, scheme: Integrator| {
+        let mut w = world(3, 2, WorldConfig { integrator: scheme, ..Default::default() });
+        let m = w.add_material(material(1e8, 0.3, 1000.0)).unwrap();
+        let c = w.add_bond_class(BondClass { damping: iota, ..BondClass::elastic(1e9, 0.3) }).unwrap();
+        chain(&mut w, 3, R, m, c);
+        w.set_external_load(2, Vec3::new(0.1, -0.1, 0.0), Vec3::zeros()).unwrap();
+        w
+    };
+    let symplectic = make(0.5, Integrator::SymplecticEuler).stability_limit().bond;
+    let damped = make(0.5, Integrator::ExplicitEuler).stability_limit().bond;
+    let undamped = make(0.0, Integrator::ExplicitEuler).stability_limit().bond;
+    println!("bond limits: symplectic {symplectic:e} s, explicit Euler ι = 0.5 {damped:e} s, ι = 0 {undamped:e} s");
+    assert!(rel(damped, symplectic * 0.5 / std::f64::consts::PI) < 1e-12);
+    assert_eq!(undamped, 0.0);
+    let mut w = make(0.5, Integrator::ExplicitEuler);
+    w.set_dt(damped).unwrap();
+    w.step_n(20_000).unwrap();
+    let tip = w.particles()[2].position;
+    assert!(tip.norm() < 1.0, "diverged: {tip:?}");
+    let mut w = make(0.0, Integrator::ExplicitEuler);
+    w.set_dt(1e-9).unwrap();
+    assert!(matches!(w.step(), Err(Error::UnstableTimeStep { .. })));
+}
