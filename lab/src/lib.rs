@@ -6,6 +6,7 @@
 //! (`maizedem-fmu`) are thin layers over this crate.
 
 pub mod error;
+pub mod experiment;
 pub mod plant;
 pub mod run;
 pub mod scenario;

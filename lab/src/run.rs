@@ -110,6 +110,7 @@ enum Binding {
     TimePositive { slot: usize, of: usize },
     Sample { slot: usize, of: usize, at: f64 },
     Change { slot: usize, of: usize, at: f64 },
+    Ratio { num: usize, den: usize },
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -622,6 +623,14 @@ impl Run {
             Binding::AllBonds { q } => w.bonds().iter().filter(|b| b.is_intact()).map(|b| bond_value(b, q)).fold(0.0, f64::max),
             Binding::RunningMax { slot, .. } | Binding::TimePositive { slot, .. } | Binding::Sample { slot, .. } => self.derived[slot],
             Binding::Change { slot, of, .. } => self.evaluate(&self.outputs[of]) - self.derived[slot],
+            Binding::Ratio { num, den } => {
+                let d = self.evaluate(&self.outputs[den]);
+                if d == 0.0 {
+                    0.0
+                } else {
+                    self.evaluate(&self.outputs[num]) / d
+                }
+            }
         }
     }
 
@@ -801,6 +810,9 @@ fn output_binding(
     }
     if let Some(r) = &o.time_positive {
         return Ok(Binding::TimePositive { of: reference(r)?, slot: slot() });
+    }
+    if let Some([a, b]) = &o.ratio_of {
+        return Ok(Binding::Ratio { num: reference(a)?, den: reference(b)? });
     }
     if let Some(r) = &o.change_of {
         let at = o.at.ok_or_else(|| invalid(format!("{what}: change_of needs at")))?;

@@ -537,6 +537,9 @@ pub struct OutputDef {
     /// Change of another output since time `at` (s): its value now minus its value then.
     #[serde(default)]
     pub change_of: Option<String>,
+    /// Ratio of two earlier outputs [numerator, denominator] (0 while the denominator is 0).
+    #[serde(default)]
+    pub ratio_of: Option<[String; 2]>,
     /// Particle/geometry/clump: position, displacement, velocity, angular_velocity,
     /// rotation, force, torque, work, angular_momentum; bond: axial_force, shear_force,
     /// tensile_stress, intact, moment.
@@ -684,18 +687,31 @@ pub(crate) const STANDARD_OUTPUTS: &[(&str, &str, &str)] = &[
 ];
 
 impl Scenario {
-    /// A built-in name, else a path to a TOML file.
+    /// A built-in name, an experiment ("SC?internode=4&..."), else a path to a TOML file.
     pub fn load(name_or_path: &str) -> Result<Scenario> {
         if let Ok(s) = Self::builtin(name_or_path) {
+            return Ok(s);
+        }
+        if let Some(file) = crate::experiment::lookup(name_or_path) {
+            let s = Scenario { file: file? };
+            s.validate()?;
             return Ok(s);
         }
         if Path::new(name_or_path).exists() || name_or_path.ends_with(".toml") {
             return Self::from_path(name_or_path);
         }
         Err(LabError::Unknown(format!(
-            "scenario '{name_or_path}' is neither a built-in ({}) nor an existing file",
-            BUILTIN_NAMES.join(", ")
+            "scenario '{name_or_path}' is neither a built-in ({}), an experiment ({}, with options ?key=value&...) nor an existing file",
+            BUILTIN_NAMES.join(", "),
+            crate::experiment::NAMES.join(", ")
         )))
+    }
+
+    /// A scenario from an already built file (experiments); validated.
+    pub fn from_file(file: ScenarioFile) -> Result<Scenario> {
+        let s = Scenario { file };
+        s.validate()?;
+        Ok(s)
     }
 
     /// Parse TOML text.

@@ -9,6 +9,7 @@
 //!   bond classes, formation rules) to put into a [`ScenarioFile`](crate::scenario::ScenarioFile).
 
 pub mod data;
+pub mod ear;
 mod pack;
 pub mod stalk;
 
@@ -16,6 +17,7 @@ pub mod stalk;
 mod tests;
 
 pub use data::{BondKind, Internode, Node, ParameterSet, PlantData, Section, PARAMETER_SETS};
+pub use ear::{Ear, Shank};
 pub use pack::PackReport;
 pub use stalk::{
     internode_geometry, internode_sample, internode_with_nodes, node_geometry, node_layer, skin_ring, segment, type_id, BondCensus, CoreGeometry, NodeBonds, InternodeGeometry, Layout, NodeGeometry, NodePlacement, Part,

@@ -1,0 +1,10 @@
+//! CB — placeholder until the experiment is built (it refuses with a clear error).
+
+use super::Options;
+use crate::error::{LabError, Result};
+use crate::scenario::ScenarioFile;
+
+/// Build the CB scenario.
+pub fn build(_o: &Options) -> Result<ScenarioFile> {
+    Err(LabError::Unknown("experiment CB is not available yet".into()))
+}

@@ -1,0 +1,10 @@
+//! ED — placeholder until the experiment is built (it refuses with a clear error).
+
+use super::Options;
+use crate::error::{LabError, Result};
+use crate::scenario::ScenarioFile;
+
+/// Build the ED scenario.
+pub fn build(_o: &Options) -> Result<ScenarioFile> {
+    Err(LabError::Unknown("experiment ED is not available yet".into()))
+}

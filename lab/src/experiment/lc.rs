@@ -1,0 +1,10 @@
+//! LC — placeholder until the experiment is built (it refuses with a clear error).
+
+use super::Options;
+use crate::error::{LabError, Result};
+use crate::scenario::ScenarioFile;
+
+/// Build the LC scenario.
+pub fn build(_o: &Options) -> Result<ScenarioFile> {
+    Err(LabError::Unknown("experiment LC is not available yet".into()))
+}
