@@ -1,0 +1,91 @@
+"""The thesis's measurements (data/measurements.toml) per internode: the quoted means at
+p = 1 and p = 10, the printed fits for the rest (SPEC section 5)."""
+
+import math
+import pathlib
+import tomllib
+
+DATA = pathlib.Path(__file__).resolve().parents[2] / "data"
+
+
+def load(name):
+    with open(DATA / name, "rb") as f:
+        return tomllib.load(f)
+
+
+MEAS = load("measurements.toml")
+PLANT = load("plant.toml")
+
+
+def fit(entry, x):
+    """Evaluate a printed fit {form, a, b} at x."""
+    a, b = entry.get("a"), entry.get("b")
+    form = entry["form"]
+    if form == "a*exp(b*x)":
+        return a * math.exp(b * x)
+    if form == "a*x + b":
+        return a * x + b
+    if form == "a*ln(x) + b":
+        return a * math.log(x) + b
+    if form == "a":
+        return a
+    if form == "a*x^b":
+        return a * x ** b
+    raise ValueError(f"unknown fit form {form}")
+
+
+def measured_diameter_mm(p):
+    """Internode diameter of the measured average plant (Eq. 4.4/4.5, d_e1 = 28.5 mm)."""
+    return PLANT["average_plant"]["derived_from_equations"]["internode_d_mm"][p - 1]
+
+
+def virtual_diameter_mm(p):
+    """Outer diameter of the virtual internode (Table 5.1)."""
+    return next(i["d_mm"] for i in PLANT["internode"] if i["p"] == p)
+
+
+def per_internode(section, fit_key, mean_keys, x="p"):
+    """(value, source) for p = 1..10: quoted means at 1 and 10 when given, else the fit."""
+    out = {}
+    s = MEAS[section]
+    f = s[fit_key] if fit_key else None
+    for p in range(1, 11):
+        key = mean_keys.get(p) if mean_keys else None
+        if key is not None:
+            sec, k = key
+            out[p] = (MEAS[section][sec][k], f"{section} mean p={p} (4.2)")
+            continue
+        if f is None:
+            continue
+        xv = p if f["x"] == "p" else measured_diameter_mm(p)
+        v = fit(f, xv)
+        if v > 0:
+            out[p] = (v, f"{f['source']} at {'p' if f['x'] == 'p' else 'd'}={xv:g}")
+    return out
+
+
+def metrics_table():
+    """{(experiment, quantity): {p: (measured, source)}} with the unit of each quantity."""
+    t = {
+        ("SC", "F_kappa_0.75", "N"): per_internode("SC", "F_max_vs_d", None),
+        ("SC", "work", "J"): per_internode("SC", "work_vs_d", {1: ("work_means", "W_p1_J"), 10: ("work_means", "W_p10_J")}),
+        ("LC", "F_max", "N"): per_internode("LC", "F_max_vs_p", {1: ("means", "F_m_p1_N"), 10: ("means", "F_m_p10_N")}),
+        ("LC", "F_constant", "N"): per_internode("LC", "F_constant_vs_p", {1: ("means", "F_c_p1_N"), 10: ("means", "F_c_p10_N")}),
+        ("LC", "work", "J"): per_internode("LC", "work_vs_d", {1: ("means", "W_p1_J"), 10: ("means", "W_p10_J")}),
+        ("TB", "F_max", "N"): per_internode("TB", "F_max_vs_p", {1: ("means", "F_m_p1_N"), 10: ("means", "F_m_p10_N")}),
+        ("TB", "F_ultimate", "N"): per_internode("TB", "F_ultimate_vs_p", {1: ("means", "F_u_p1_N"), 10: ("means", "F_u_p10_N")}),
+        ("TB", "work", "J"): per_internode("TB", "work_vs_d", {1: ("means", "W_p1_J"), 10: ("means", "W_p10_J")}),
+    }
+    dc = MEAS["DC"]
+    t[("DC", "work", "J")] = {1: (dc["W_p1_J"], "DC mean p=1 (4.2.5)"), 10: (dc["W_p10_J"], "DC mean p=10 (4.2.5)")}
+    cb = MEAS["CB"]
+    d_e1 = PLANT["average_plant"]["d_e1_N_mm"]
+    t[("CB", "F_max", "N")] = {0: (fit(cb["F_max_vs_d_e1"], d_e1), f"Eq. 4.26 at d_e1 = {d_e1} mm")}
+    t[("CB", "DoP", "mm")] = {0: (fit(cb["DoP_vs_d_e1"], d_e1), f"Eq. 4.25 at d_e1 = {d_e1} mm")}
+    t[("ED", "F_detach", "N")] = {0: (MEAS["ED"]["pooled_mean_N"], "4.2.6 pooled mean (n = 20)")}
+    ec = MEAS["EC"]
+    for sheet, key in (("steel", "steel"), ("polyethylene", "PE")):
+        for orient in ("axial", "radial"):
+            cr = ec[f"{key}_{orient}_mean"]
+            t[("EC", f"bounce_{sheet}_{orient}", "mm")] = {0: (1000.0 * cr * cr, f"4.2.6: CR = {cr} (h = CR² H)")}
+    return t

@@ -1,0 +1,252 @@
+"""Main job (virtual laboratory): every experiment for every internode at the default
+resolution through the MaizeLab FMU (fmpy), features extracted from the simulated curves,
+compared with the thesis's measurements (data/measurements.toml).
+
+    python -m maizedem.validate [--out out/validation] [--set reference] [--jobs 2]
+                                [--resolution coarse] [--only SC,TB] [--internodes 1,4,10]
+
+Writes report.json ({metrics: [{experiment, internode, quantity, unit, measured, simulated,
+rel_error, source}], summary: {n, within_15pct, within_30pct}}), report.md and PNG plots.
+Feature extraction is post-processing of the recorded curves (preload point, value at
+κ = 0.75, work by the trapezoid rule of Eq. 3.12, peak); no physics is computed here.
+"""
+
+import argparse
+import concurrent.futures as cf
+import json
+import math
+import pathlib
+import sys
+import time
+
+import numpy as np
+
+from . import fmu, measured
+
+G = 9.81
+PRELOAD = {"SC": 2.0, "LC": 5.0, "TB": 2.0, "CB": 2.0}
+STROKE_TB_M = 0.030
+
+
+def run_specs(experiments, internodes, set_name, resolution):
+    specs = []
+    base = f"set={set_name}&resolution={resolution}"
+    for e in ("SC", "LC", "TB", "DC"):
+        if e in experiments:
+            specs += [(e, p, f"{e}?internode={p}&{base}") for p in internodes]
+    if "CB" in experiments:
+        specs.append(("CB", 0, f"CB?{base}"))
+    if "ED" in experiments:
+        specs.append(("ED", 0, f"ED?{base}"))
+    if "EC" in experiments:
+        for sheet in ("steel", "polyethylene"):
+            for orient in ("axial", "radial"):
+                specs.append(("EC", 0, f"EC?sheet={sheet}&orientation={orient}&set={set_name}"))
+    return specs
+
+
+def run_one(fmu_path, spec):
+    """Simulate one experiment; returns its curves (numpy arrays) and metadata."""
+    t0 = time.time()
+    info = fmu.ScenarioInfo(fmu_path, spec)
+    probes = [f"probe_{k + 1}" for k in range(len(info.probe_names))]
+    outputs = ["tool_displacement", "tool_force", "tool_work", "kinetic_energy", "broken_bonds"] + probes
+    res = fmu.simulate(fmu_path, spec, info.duration, samples=400, outputs=outputs)
+    curves = {"time": np.array(res["time"])}
+    for o in outputs:
+        name = info.probe_names[probes.index(o)] if o in probes else o
+        curves[name] = np.array(res[o], dtype=float)
+    return {"spec": spec, "duration": info.duration, "dt": info.dt, "curves": curves, "seconds": time.time() - t0}
+
+
+def after_preload(s, f, preload):
+    """Displacement shifted to the preload point (first force ≥ preload), and the mask."""
+    idx = np.argmax(f >= preload) if np.any(f >= preload) else None
+    if idx is None:
+        return None, None
+    return s - s[idx], np.arange(len(s)) >= idx
+
+
+def value_at(s, f, x):
+    return float(np.interp(x, s, f)) if s[-1] >= x else float("nan")
+
+
+def work_to(s, f, x):
+    m = s <= x
+    return float(np.trapezoid(f[m], s[m])) if m.sum() > 1 else float("nan")
+
+
+def features(exp, p, run):
+    """Simulated metrics {(quantity, unit): value} of one run."""
+    c = run["curves"]
+    s, f = c["tool_displacement"], c["tool_force"]
+    out = {}
+    if exp in ("SC", "LC"):
+        d = measured.virtual_diameter_mm(p) * 1e-3
+        s0, m = after_preload(s, f, PRELOAD[exp])
+        if s0 is not None:
+            ss, ff = s0[m], f[m]
+            out[("F_kappa_0.75" if exp == "SC" else "F_max", "N")] = value_at(ss, ff, 0.75 * d)
+            out[("work", "J")] = work_to(ss, ff, 0.75 * d)
+            if exp == "LC":
+                band = (ss >= 0.30 * d) & (ss <= 0.45 * d)
+                out[("F_constant", "N")] = float(ff[band].mean()) if band.any() else float("nan")
+    elif exp == "TB":
+        s0, m = after_preload(s, f, PRELOAD["TB"])
+        if s0 is not None:
+            ss, ff = s0[m], f[m]
+            out[("F_max", "N")] = float(ff.max())
+            tail = ss >= 0.8 * min(STROKE_TB_M, ss[-1])
+            out[("F_ultimate", "N")] = float(ff[tail].mean())
+            out[("work", "J")] = work_to(ss, ff, STROKE_TB_M)
+    elif exp == "DC":
+        out[("work", "J")] = float(c["tool_work"][-1])
+    elif exp == "CB":
+        k = int(np.argmax(f))
+        out[("F_max", "N")] = float(f[k])
+        out[("DoP", "mm")] = float(s[k] * 1e3)
+    elif exp == "ED":
+        out[("F_detach", "N")] = float(f.max())
+    elif exp == "EC":
+        spec = run["spec"]
+        sheet = "steel" if "sheet=steel" in spec else "polyethylene"
+        orient = "axial" if "orientation=axial" in spec else "radial"
+        v = float(c["rebound_speed"][-1])
+        out[(f"bounce_{sheet}_{orient}", "mm")] = 1e3 * v * v / (2 * G)
+    return out
+
+
+def plots(out, runs, table, metrics):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    by_exp = {}
+    for (exp, p), run in runs.items():
+        by_exp.setdefault(exp, []).append((p, run))
+    for exp, items in by_exp.items():
+        if exp == "EC":
+            continue
+        fig, ax = plt.subplots(figsize=(7, 4.2))
+        cmap = plt.get_cmap("viridis")
+        for p, run in sorted(items, key=lambda x: x[0]):
+            c = run["curves"]
+            ax.plot(c["tool_displacement"] * 1e3, c["tool_force"], color=cmap((p - 1) / 9 if p else 0.5), lw=1,
+                    label=f"IN-{p}" if p else exp)
+        for (e, q, unit), vals in table.items():
+            if e != exp or unit != "N":
+                continue
+            for p, (v, _) in vals.items():
+                if exp in ("SC", "LC") and q in ("F_kappa_0.75", "F_max"):
+                    x = 0.75 * measured.virtual_diameter_mm(p)
+                    ax.plot([x], [v], "kx")
+                elif exp == "TB" and q == "F_max":
+                    ax.plot([0], [v], "k_", ms=12)
+                elif p == 0:
+                    ax.axhline(v, color="k", ls="--", lw=0.8)
+        ax.set_xlabel("tool displacement [mm]")
+        ax.set_ylabel("tool force [N]")
+        ax.set_title(f"{exp}: simulated curves; measured features in black")
+        ax.legend(fontsize=6, ncol=2)
+        fig.tight_layout()
+        fig.savefig(out / f"{exp}_force_displacement.png", dpi=110)
+        plt.close(fig)
+    # Per-internode bars: simulated vs measured, for every per-internode quantity.
+    per_p = {}
+    for m in metrics:
+        if m["internode"]:
+            per_p.setdefault((m["experiment"], m["quantity"], m["unit"]), []).append(m)
+    if per_p:
+        keys = sorted(per_p)
+        fig, axes = plt.subplots(len(keys), 1, figsize=(7, 2.2 * len(keys)), squeeze=False)
+        for ax, k in zip(axes[:, 0], keys):
+            ms = sorted(per_p[k], key=lambda m: m["internode"])
+            ps = np.array([m["internode"] for m in ms])
+            ax.bar(ps - 0.2, [m["measured"] for m in ms], 0.4, label="measured")
+            ax.bar(ps + 0.2, [m["simulated"] for m in ms], 0.4, label="simulated")
+            ax.set_ylabel(f"{k[0]} {k[1]} [{k[2]}]", fontsize=7)
+            ax.set_xticks(range(1, 11))
+            ax.legend(fontsize=6)
+        axes[-1, 0].set_xlabel("internode p")
+        fig.tight_layout()
+        fig.savefig(out / "per_internode_bars.png", dpi=100)
+        plt.close(fig)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", default=str(fmu.REPO / "out" / "validation"))
+    ap.add_argument("--fmu", default=None)
+    ap.add_argument("--set", default="reference")
+    ap.add_argument("--resolution", default="coarse")
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--only", default="SC,LC,TB,CB,DC,ED,EC")
+    ap.add_argument("--internodes", default="1,2,3,4,5,6,7,8,9,10")
+    args = ap.parse_args(argv)
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    path = pathlib.Path(args.fmu) if args.fmu else fmu.build()
+    experiments = args.only.split(",")
+    internodes = [int(x) for x in args.internodes.split(",")]
+    specs = run_specs(experiments, internodes, args.set, args.resolution)
+    print(f"FMU {path}; {len(specs)} runs on {args.jobs} workers", flush=True)
+    t0 = time.time()
+    runs, failures = {}, []
+    with cf.ProcessPoolExecutor(max_workers=args.jobs) as pool:
+        futs = {pool.submit(run_one, str(path), spec): (e, p, spec) for e, p, spec in specs}
+        for k, fut in enumerate(cf.as_completed(futs), 1):
+            e, p, spec = futs[fut]
+            try:
+                r = fut.result()
+                key = (e, p) if e != "EC" else (e, spec)
+                runs[key] = r
+                qs = r["curves"].get("quasi_static_index")
+                qs_txt = f", max KE/W {np.nanmax(qs[len(qs) // 10:]):.2e}" if qs is not None and len(qs) > 10 else ""
+                print(f"[{k}/{len(specs)} {time.time() - t0:6.0f} s] {spec}: {r['seconds']:.1f} s{qs_txt}", flush=True)
+            except Exception as ex:  # keep going: report what failed
+                failures.append({"spec": spec, "error": str(ex)})
+                print(f"[{k}/{len(specs)}] {spec}: FAILED {ex}", flush=True)
+    table = measured.metrics_table()
+    metrics = []
+    for key, run in runs.items():
+        e = key[0]
+        p = key[1] if e != "EC" else 0
+        for (q, unit), sim in features(e, p, run).items():
+            meas = table.get((e, q, unit), {}).get(p)
+            if meas is None or sim is None or not math.isfinite(sim):
+                continue
+            v, src = meas
+            metrics.append({"experiment": e, "internode": p, "quantity": q, "unit": unit, "measured": v,
+                            "simulated": sim, "rel_error": (sim - v) / v, "source": src})
+    metrics.sort(key=lambda m: (m["experiment"], m["quantity"], m["internode"]))
+    n = len(metrics)
+    within = lambda tol: sum(abs(m["rel_error"]) <= tol for m in metrics)  # noqa: E731
+    summary = {"n": n, "within_15pct": within(0.15), "within_30pct": within(0.30)}
+    report = {"options": {"set": args.set, "resolution": args.resolution, "fmu": str(path)},
+              "metrics": metrics, "summary": summary, "failures": failures,
+              "runs": [{"spec": r["spec"], "seconds": round(r["seconds"], 1), "dt": r["dt"], "duration": r["duration"]}
+                       for r in runs.values()],
+              "wall_seconds": round(time.time() - t0, 1)}
+    (out / "report.json").write_text(json.dumps(report, indent=1))
+    runs_by_key = {(k[0], k[1] if k[0] != "EC" else 0): v for k, v in runs.items()}
+    plots(out, {k: v for k, v in runs_by_key.items() if k[0] != "EC"}, table, metrics)
+    lines = [f"# Virtual laboratory vs measurements ({args.resolution} resolution, parameter set `{args.set}`)", "",
+             f"{n} metrics: {summary['within_15pct']} within 15 %, {summary['within_30pct']} within 30 % "
+             f"(the thesis's acceptance criterion); wall time {report['wall_seconds']} s.", "",
+             "| experiment | internode | quantity | measured | simulated | rel. error | source |", "|---|---|---|---|---|---|---|"]
+    for m in metrics:
+        lines.append(f"| {m['experiment']} | {m['internode'] or '-'} | {m['quantity']} [{m['unit']}] | {m['measured']:.4g} | "
+                     f"{m['simulated']:.4g} | {100 * m['rel_error']:+.1f} % | {m['source']} |")
+    if failures:
+        lines += ["", "## Runs that failed", ""] + [f"- `{f['spec']}`: {f['error']}" for f in failures]
+    lines += ["", "## Runs", "", "| scenario | dt [s] | simulated time [s] | wall [s] |", "|---|---|---|---|"]
+    lines += [f"| `{r['spec']}` | {r['dt']:.3g} | {r['duration']:.4g} | {r['seconds']} |" for r in report["runs"]]
+    lines += ["", "Plots: `*_force_displacement.png`, `per_internode_bars.png`."]
+    (out / "report.md").write_text("\n".join(lines) + "\n")
+    print(f"{n} metrics, {summary['within_15pct']} within 15 %, {summary['within_30pct']} within 30 %; report {out / 'report.md'}")
+    return 0 if not failures else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
