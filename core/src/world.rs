@@ -1163,21 +1163,25 @@ impl<S: Storage> World<S> {
 }
 
 impl<S: Storage> World<S> {
+    /// Counts a snapshot must match: particles, clumps, bonds, bodies, shapes, and
+    /// materials | classes << 16.
+    fn structure_counts(&self) -> [u32; 6] {
+        [
+            self.particles.len() as u32,
+            self.clumps.len() as u32,
+            self.bonds.len() as u32,
+            self.bodies.len() as u32,
+            self.shapes.len() as u32,
+            self.materials.len() as u32 | (self.classes.len() as u32) << 16,
+        ]
+    }
+
     /// Write the dynamic state into `out`; returns the bytes used. With a buffer too small
     /// (e.g. empty) nothing is written and the error's `needed` gives the size.
     pub fn save_state(&self, out: &mut [u8]) -> Result<usize> {
         use crate::state::{self, Snap, Writer};
         let mut w = Writer::new(out);
-        let h = state::Header {
-            counts: [
-                self.particles.len() as u32,
-                self.clumps.len() as u32,
-                self.bonds.len() as u32,
-                self.bodies.len() as u32,
-                self.shapes.len() as u32,
-                self.materials.len() as u32 | (self.classes.len() as u32) << 16,
-            ],
-        };
+        let h = state::Header { counts: self.structure_counts() };
         state::put_header(&mut w, &h);
         state::put_u64(&mut w, self.pairs.len() as u64);
         state::put_u64(&mut w, self.wall_pairs.len() as u64);
@@ -1243,15 +1247,7 @@ impl<S: Storage> World<S> {
         }
         let mut r = Reader::new(body);
         let h = state::get_header(&mut r)?;
-        let expect = [
-            self.particles.len() as u32,
-            self.clumps.len() as u32,
-            self.bonds.len() as u32,
-            self.bodies.len() as u32,
-            self.shapes.len() as u32,
-            self.materials.len() as u32 | (self.classes.len() as u32) << 16,
-        ];
-        if h.counts != expect {
+        if h.counts != self.structure_counts() {
             return Err(Error::BufferMismatch { what: "snapshot is of a world with a different structure" });
         }
         let n_pairs = state::get_u64(&mut r)? as usize;
