@@ -1,10 +1,451 @@
-//! ED — placeholder until the experiment is built (it refuses with a clear error).
+//! ED — ear detachment (3.5, 4.2.6, 5.2.3, 6.1.4, 7.2): deck plates with a 25 mm slot move
+//! up along the stalk at 600 mm/min × `rate` and lift a hanging ear until the shank–ear bond
+//! breaks. Detachment force = the peak tool force before the break.
+//!
+//! **Specimen.** The stalk from the centre plane of N-5 to that of N-7: N-5, IN-5 (Section A,
+//! skin + core), N-6, IN-6 (Section B, hollow), N-7, built by [`segment`]. The shank: 10
+//! spheres of d = 10.5 mm on the Table 5.2 curve; the ear: one clump of the 23 spheres of
+//! Table 5.3 (214.6 g).
+//!
+//! **Frame (ours).** Z up along the stalk axis (the stalk stands), Z = 0 at the lower side of
+//! N-5; the stalk axis is X = Y = 0. The segment's axis +x is world Z, its (y, z) are world
+//! (X, Y) (a cyclic permutation, a proper rotation), so IN-6 skin column 0 lies on +X. The
+//! shank and the ear lie in the X–Z plane (Y = 0), on the +X side. Gravity −Z.
+//!
+//! **Shank (assumed frame of Table 5.2).** data/plant.toml reads Table 5.2 as X radially
+//! outward, Y up along the stalk, origin at the shank base on the IN-6 surface. Read
+//! literally (centre at R_IN-6 + X), spheres #1–#5 (X = 0.9…4.6 mm < r = 5.25 mm) would sink
+//! up to 4.4 mm into the IN-6 skin, unbonded (the shank is bonded to the stalk by #1 only):
+//! the start would explode. So the curve is shifted outward by r_sh − X₁: centre k at radius
+//! R_IN-6 + r_sh + (X_k − X₁), height Z_base + Y_k, so #1 rests on the skin envelope (just
+//! touching the skin sphere of column 0 when level with it), #2 is 0.87 mm clear, the rest
+//! further. Bonds: #1 with every IN-6 skin sphere within η (r_a + r_b) (formation, class
+//! `stalk_shank`), #k–#k+1 (explicit, class `shank`; #9–#10 are 5 mm apart, Table 5.2), #10
+//! with ear sphere 1 (formation, class `shank_ear`, tension + bending stress E.40 against S_T;
+//! the others are unbreakable).
+//!
+//! **Ear.** Axis in the X–Z plane, butt towards #10, tilted down-outward ([ear.placement]).
+//! #10 sits on the ear axis behind the butt at centre distance d₁ from ear sphere 1, chosen
+//! in the middle of the window where formation bonds #10 to sphere 1 only
+//! (η (r₁₀ + r₂) − (s₂ − s₁) ≤ d₁ < η (r₁₀ + r₁); 28.6…31.4 mm at η = 1.15: a gap of
+//! about 2.7 mm between the surfaces). The tilt is solved so that the centre of mass of the
+//! sphere union is 9.42 cm from the stalk axis (≈ 61° below horizontal, coarse). The height
+//! of the shank base is set so that the centre of mass is 93.99 cm above the soil, taking
+//! the soil at the lower side of N-1 (no stump; assumed) — #1 lands about 3/4 up IN-6 and the
+//! ear tip near N-6; it is clamped to keep #1 a layer away from the nodes.
+//!
+//! **Apparatus.** Two steel plates (boxes 250 × 120 × 5 mm, data/apparatus.toml [ED]) at
+//! |Y| ≥ 12.5 mm, X from −50 to 200 mm: the stalk (N-5 d = 20.9 mm) and the shank pass through
+//! the 25 mm slot, the ear (d = 47.5 mm) cannot. One geometry body `deck` (two meshes) moving
+//! +Z from 10 mm below the lowest point of the ear ([ED] start_position); tool = `deck`,
+//! tool_axis +Z. The real apparatus's front plate is not modelled: the ear is lifted by its
+//! tip, turns up on the side plates, and is pulled to the slot by the shank (thesis 6.1.4
+//! had a lifting and a sliding stage on the front plate first). The stalk's lower end is
+//! clamped: every sphere with its centre within the lowest 20 mm (N-5 and the first IN-5
+//! layers, skin and core) is Fixed (clamp length assumed; [ED] clamp_location).
+//!
+//! **Probes.** `tool_force`, `broken_bonds.shank_ear` (standard), bond 0 = the shank–ear
+//! bond (#10 is particle 0 and its only formation partner is ear sphere 1; formation runs
+//! over pairs (i, j > i) in particle order before the explicit bonds, so its first bond is
+//! this one — checked by a test): axial force, tensile stress, intact; `detachment_force` =
+//! running max of `tool_force` (it also holds any earlier peak, e.g. the impact of the plates
+//! on the ear tip at high rates — compare with `shank_ear_peak_axial`), `detachment_time` =
+//! time the bond stayed intact (displacement at detachment = deck speed × it, speed in the
+//! description), the ear's velocity and height, `quasi_static_index`.
+//!
+//! **Options.** `resolution`, `set`, `rate` (default [`DEFAULT_RATE`]), `mass`, `seed`,
+//! `gravity` = `on` (default, 9.81 m/s²: the ear hangs and rests on the plates under its
+//! weight, 2.1 N ≪ the 457 N detachment force) or `off` (the thesis's ED runs, 5.3: "the only
+//! external loading … came from the displacement of the plunger"). The initial shape is
+//! stress-free, so with gravity on the ear first sags a few mm on the shank. `internode` is
+//! not used (the specimen is always IN-5 + IN-6).
 
-use super::Options;
+use super::{apparatus, number, probe, quasi_static_probe, Options};
 use crate::error::{LabError, Result};
-use crate::scenario::ScenarioFile;
+use crate::plant::{segment, BondKind, Ear, Layout, ParameterSet, PlantData, Shank};
+use crate::scenario::{BondsDef, ClumpDef, FormRule, GeometryDef, Meta, MotionDef, Numerics, OutputDef, ScenarioFile, ShapeDef, SphereDef};
+
+/// Default loading-rate factor (deck speed 600 mm/min × rate) of `stalk=rigid` (the
+/// default): 0.05 m/s, 0.49 M steps, ≈ 25–50 s on one core; the plates' impact on the ear
+/// tip (∝ v^1.2) stays ≈ 110 N, below the detachment force.
+pub const DEFAULT_RATE: f64 = 3.0;
+/// Default loading-rate factor of `stalk=clamped`: 20 m/s, 21 k steps, ≈ 140 s on one core
+/// (dt 3.5e-7 s from the IN-5 skin and core bonds, ~5 ms/step). Not quasi-static: the plates
+/// hit the ear with ~200 kN. No rate is both ≲ 60 s and meaningful for the flexible stalk.
+pub const DEFAULT_RATE_CLAMPED: f64 = 2000.0;
+
+/// Type id of shank sphere #1 (bonded to the IN-6 skin).
+pub const TYPE_SHANK_BASE: u16 = 201;
+/// Type id of shank spheres #2…#9.
+pub const TYPE_SHANK: u16 = 202;
+/// Type id of shank sphere #10 (bonded to the ear).
+pub const TYPE_SHANK_TIP: u16 = 210;
+/// Type id of the ear clump.
+pub const TYPE_EAR: u16 = 220;
+
+/// Verlet skin of `stalk=rigid` (m).
+const RIGID_SKIN: f64 = 5e-3;
+/// Plates start this far below the lowest point of the ear (data/apparatus.toml [ED]
+/// start_position: "plates 10 mm below the lowest point of the ear").
+const START_GAP: f64 = 10e-3;
+/// Length of the clamped lower end of the specimen (assumed).
+const CLAMP_LENGTH: f64 = 20e-3;
+/// Plate extent along X (slot direction) behind the stalk axis (m).
+const PLATE_BEHIND: f64 = 50e-3;
+
+/// Centre of mass along the axis of the union of axisymmetric spheres (s, r) (m).
+fn union_centroid(spheres: &[(f64, f64)]) -> f64 {
+    let lo = spheres.iter().map(|&(s, r)| s - r).fold(f64::INFINITY, f64::min);
+    let hi = spheres.iter().map(|&(s, r)| s + r).fold(f64::NEG_INFINITY, f64::max);
+    let n = 20000;
+    let h = (hi - lo) / n as f64;
+    let (mut m, mut ms) = (0.0, 0.0);
+    for k in 0..n {
+        let s = lo + (k as f64 + 0.5) * h;
+        let rho2 = spheres.iter().map(|&(c, r)| r * r - (s - c) * (s - c)).fold(0.0, f64::max);
+        m += rho2;
+        ms += rho2 * s;
+    }
+    ms / m
+}
+
+/// A closed box mesh from `lo` to `hi`.
+fn box_mesh(lo: [f64; 3], hi: [f64; 3]) -> ShapeDef {
+    let mut vertices = Vec::new();
+    for k in 0..8 {
+        vertices.push([if k & 1 == 0 { lo[0] } else { hi[0] }, if k & 2 == 0 { lo[1] } else { hi[1] }, if k & 4 == 0 { lo[2] } else { hi[2] }]);
+    }
+    // Faces as quads of vertex indices (bit 0 = x, bit 1 = y, bit 2 = z).
+    let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
+    let mut triangles = Vec::new();
+    for q in quads {
+        triangles.push([q[0], q[1], q[2]]);
+        triangles.push([q[0], q[2], q[3]]);
+    }
+    ShapeDef::Mesh { vertices, triangles }
+}
 
 /// Build the ED scenario.
-pub fn build(_o: &Options) -> Result<ScenarioFile> {
-    Err(LabError::Unknown("experiment ED is not available yet".into()))
+pub fn build(o: &Options) -> Result<ScenarioFile> {
+    o.only(&["gravity", "stalk"])?;
+    let gravity_on = o.choice("gravity", &["on", "off"])? == "on";
+    let stalk_mode = o.choice("stalk", &["rigid", "clamped"])?;
+    let rigid = stalk_mode == "rigid";
+    let rate = o.rate.unwrap_or(if rigid { DEFAULT_RATE } else { DEFAULT_RATE_CLAMPED });
+    let set = ParameterSet::load(&o.set)?;
+    let plant = PlantData::load()?;
+    let ear = Ear::load()?;
+    let shank = Shank::load()?;
+    let app = apparatus()?;
+    let slot = number(&app, "ED", "deck_plate_gap_mm")? * 1e-3;
+    let speed = number(&app, "ED", "speed_mm_per_min")? * 1e-3 / 60.0 * rate;
+    let plate_len = number(&app, "ED", "plate_length_mm")? * 1e-3;
+    let plate_width = number(&app, "ED", "plate_width_mm")? * 1e-3;
+    let plate_thick = number(&app, "ED", "plate_thickness_mm")? * 1e-3;
+    let stroke = number(&app, "ED", "stroke_mm")? * 1e-3;
+    let g = 9.81;
+    let placement: toml::Table = toml::from_str(include_str!("../../../data/plant.toml")).map_err(|e| LabError::Parse(format!("data/plant.toml: {e}")))?;
+    let pl = |key: &str| -> Result<f64> {
+        let v = placement.get("ear").and_then(|e| e.get("placement")).and_then(|p| p.get(key));
+        v.and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64))).ok_or_else(|| LabError::Invalid(format!("data/plant.toml: [ear.placement] {key} missing")))
+    };
+    let cm_height = pl("cm_height_above_soil_cm")? * 1e-2;
+    let cm_radial = pl("cm_distance_from_stalk_axis_cm")? * 1e-2;
+
+    // ---------------------------------------------------------------- stalk
+    let res = o.resolution;
+    let layout = Layout::new(&plant, res, set.eta)?;
+    let mut seg = segment(&set, &plant, res, layout.node_position(5)?, layout.node_position(7)?, o.seed)?;
+    // Layout x of the segment's x = 0 (lower side of N-5); the soil is at layout x = 0.
+    let shift = layout.node_centre[4] - 0.5 * layout.nodes[4].particle_diameter;
+    let g6 = layout.internodes[5];
+    let in6_lo = layout.internode_start[5] - shift;
+    let in6_hi = in6_lo + g6.length;
+    let r6 = 0.5 * g6.outer_diameter;
+    let rp6 = 0.5 * g6.particle_diameter;
+
+    // ---------------------------------------------------------------- shank and ear
+    let rs = 0.5 * shank.diameter;
+    let (x1, y1) = shank.centres[0];
+    let (x10, y10) = *shank.centres.last().ok_or_else(|| LabError::Invalid("data/plant.toml: [shank] has no spheres".into()))?;
+    if shank.centres.len() < 2 || ear.spheres.len() < 2 {
+        return Err(LabError::Invalid("ED needs at least 2 shank and 2 ear spheres".into()));
+    }
+    let radial = |x: f64| r6 + rs + (x - x1);
+    // #10 to ear sphere 1: inside η reach of sphere 1, outside that of sphere 2, no overlap.
+    let (s1, ra1) = ear.spheres[0];
+    let (s2, ra2) = ear.spheres[1];
+    let lo = (set.eta * (rs + ra2) - (s2 - s1)).max(rs + ra1);
+    let hi = set.eta * (rs + ra1);
+    if lo >= hi {
+        return Err(LabError::Invalid(format!("ED: no distance bonds shank #10 to ear sphere 1 alone at η = {}", set.eta)));
+    }
+    let d1 = 0.5 * (lo + hi);
+    let s10 = s1 - d1; // axis coordinate of #10's centre
+    let s_cm = union_centroid(&ear.spheres);
+    let lever = s_cm - s10;
+    let cos_t = (cm_radial - radial(x10)) / lever;
+    if !(0.0..=1.0).contains(&cos_t) {
+        return Err(LabError::Invalid(format!("ED: the ear cannot reach its centre of mass {cm_radial} m from the stalk axis")));
+    }
+    let sin_t = (1.0 - cos_t * cos_t).sqrt();
+    let tilt = cos_t.acos();
+    let axis = [cos_t, 0.0, -sin_t];
+    // Shank base height: CM at 93.99 cm above the soil (soil at the lower side of N-1).
+    let cm_z = cm_height - shift;
+    let base_wanted = cm_z - y10 + lever * sin_t;
+    let margin = rp6 + rs + 0.5 * g6.particle_diameter;
+    let base = base_wanted.clamp(in6_lo + margin - y1, in6_hi - margin - y1);
+    let p10 = [radial(x10), 0.0, base + y10];
+    let origin = [p10[0] - axis[0] * s10, 0.0, p10[2] - axis[2] * s10];
+    let ear_spheres = ear.clump_spheres(origin, axis);
+    let ear_low = ear_spheres.iter().map(|s| s[2] - s[3]).fold(f64::INFINITY, f64::min);
+    let ear_far = ear_spheres.iter().map(|s| s[0] + s[3]).fold(0.0, f64::max);
+
+    // Spheres: #10 first (particle 0, so the shank–ear bond is bond 0), #1…#9, the stalk.
+    let shank_mat = set.shank()?;
+    let ear_mat = set.ear()?;
+    let steel = set.steel()?;
+    let mut spheres = Vec::new();
+    let name = |k: usize| format!("shank{k}");
+    let order: Vec<usize> = std::iter::once(shank.centres.len() - 1).chain(0..shank.centres.len() - 1).collect();
+    for &k in &order {
+        let (x, y) = shank.centres[k];
+        let t = if k == 0 {
+            TYPE_SHANK_BASE
+        } else if k == shank.centres.len() - 1 {
+            TYPE_SHANK_TIP
+        } else {
+            TYPE_SHANK
+        };
+        spheres.push(SphereDef {
+            name: Some(name(k + 1)),
+            position: [radial(x), 0.0, base + y],
+            radius: rs,
+            material: shank_mat.name.clone(),
+            type_id: t,
+            motion: MotionDef::Free,
+            velocity: [0.0; 3],
+            angular_velocity: [0.0; 3],
+        });
+    }
+    let mut fixed = 0usize;
+    // Rigid: the core is unreachable inside the fixed skin and is left out.
+    for s in seg.spheres.iter().filter(|s| !(rigid && s.type_id % 10 == 3)) {
+        let mut s = s.clone();
+        s.position = [s.position[1], s.position[2], s.position[0]];
+        if rigid || s.position[2] < CLAMP_LENGTH {
+            s.motion = MotionDef::Fixed;
+            fixed += 1;
+        }
+        spheres.push(s);
+    }
+    let stalk_count = spheres.len() - shank.centres.len();
+
+    // Materials, interactions, classes, rules.
+    seg.materials.retain(|m| m.name != "polyethylene");
+    let mut materials = seg.materials.clone();
+    materials.push(shank_mat.clone());
+    materials.push(ear_mat.clone());
+    let interactions = set.interactions_for(&materials)?;
+    let mut bond_classes = seg.bond_classes.clone();
+    for k in [BondKind::StalkShank, BondKind::Shank, BondKind::ShankEar] {
+        bond_classes.push(set.bond_class(k, 6)?);
+    }
+    // Rigid: the stalk is a fixed, unbonded body (its bonds would carry no load).
+    let mut rules = if rigid { Vec::new() } else { seg.rules.clone() };
+    rules.push(FormRule { types: [TYPE_SHANK_TIP, TYPE_EAR], class: BondKind::ShankEar.class_name(6) });
+    for k in [1, 2] {
+        rules.push(FormRule { types: [TYPE_SHANK_BASE, crate::plant::type_id(6, k)], class: BondKind::StalkShank.class_name(6) });
+    }
+    let explicit: Vec<(String, String, String)> = (1..shank.centres.len()).map(|k| (name(k), name(k + 1), BondKind::Shank.class_name(6))).collect();
+
+    // ---------------------------------------------------------------- deck plates
+    let top0 = ear_low - START_GAP;
+    let half = 0.5 * slot;
+    let x_lo = -PLATE_BEHIND;
+    let x_hi = x_lo + plate_len;
+    if x_hi < ear_far {
+        return Err(LabError::Invalid(format!("ED: the plates ({x_hi} m) do not reach under the ear tip ({ear_far} m)")));
+    }
+    let shapes = vec![
+        box_mesh([x_lo, half, -plate_thick], [x_hi, half + plate_width, 0.0]),
+        box_mesh([x_lo, -half - plate_width, -plate_thick], [x_hi, -half, 0.0]),
+    ];
+    let duration = stroke / speed;
+
+    // ---------------------------------------------------------------- outputs
+    let outputs: Vec<OutputDef> = vec![
+        OutputDef { bond: Some(0), quantity: "axial_force".into(), ..probe("shank_ear_axial", "N", "axial force of the shank–ear bond (bond 0), tension +") },
+        OutputDef { bond: Some(0), quantity: "tensile_stress".into(), ..probe("shank_ear_stress", "Pa", "tensile stress N/A + r|M|/I of the shank–ear bond (E.40), fails at S_T") },
+        OutputDef { bond: Some(0), quantity: "intact".into(), ..probe("shank_ear_intact", "1", "1 while the shank–ear bond holds") },
+        OutputDef { ratio_of: Some(["tool_force".into(), "shank_ear_intact".into()]), ..probe("attached_tool_force", "N", "tool force while the shank–ear bond holds, 0 after") },
+        OutputDef { ratio_of: Some(["tool_displacement".into(), "shank_ear_intact".into()]), ..probe("attached_displacement", "m", "tool displacement while the shank–ear bond holds, 0 after") },
+        OutputDef { running_max: Some("attached_tool_force".into()), ..probe("detachment_force", "N", "peak deck force before the shank–ear bond broke (the detachment force)") },
+        OutputDef { running_max: Some("attached_displacement".into()), ..probe("detachment_displacement", "m", "deck displacement when the shank–ear bond broke") },
+        OutputDef { running_max: Some("tool_force".into()), ..probe("peak_tool_force", "N", "peak deck force over the whole run (after the break: impacts of the loose ear)") },
+        OutputDef { running_max: Some("shank_ear_axial".into()), ..probe("shank_ear_peak_axial", "N", "largest axial force of the shank–ear bond") },
+        OutputDef { running_max: Some("shank_ear_stress".into()), ..probe("shank_ear_peak_stress", "Pa", "largest tensile stress of the shank–ear bond") },
+        OutputDef { clump: Some("ear".into()), quantity: "velocity".into(), component: Some("norm".into()), ..probe("ear_speed", "m/s", "speed of the ear") },
+        OutputDef { clump: Some("ear".into()), quantity: "velocity".into(), component: Some("z".into()), ..probe("ear_velocity_z", "m/s", "vertical velocity of the ear") },
+        OutputDef { clump: Some("ear".into()), quantity: "displacement".into(), component: Some("z".into()), ..probe("ear_lift", "m", "rise of the ear's centre of mass") },
+        OutputDef { clump: Some("ear".into()), quantity: "rotation".into(), component: Some("y".into()), ..probe("ear_turn", "rad", "rotation of the ear about Y (− = tip up, towards horizontal)") },
+        quasi_static_probe(),
+    ];
+
+    let gravity = if gravity_on { "on" } else { "off" };
+    Ok(ScenarioFile {
+        scenario: Meta {
+            name: format!("ED?resolution={}&set={}&rate={rate}&mass={}&seed={}&gravity={gravity}&stalk={stalk_mode}", res.name(), o.set, o.mass, o.seed),
+            description: format!(
+                "Ear detachment: N-5…N-7 stalk ({stalk_count} spheres, {fixed} clamped), shank 10 × d {:.1} mm, ear clump {} spheres {:.1} g tilted {:.1}° below horizontal \
+                 (CM {:.1} mm from the axis); deck plates, {:.0} mm slot, +Z at {speed:.4} m/s (600 mm/min × {rate}) from {:.1} mm below the ear, stroke {:.0} mm; \
+                 gravity {gravity}; parameter set {}",
+                shank.diameter * 1e3,
+                ear.spheres.len(),
+                ear.mass * 1e3,
+                tilt.to_degrees(),
+                cm_radial * 1e3,
+                slot * 1e3,
+                START_GAP * 1e3,
+                stroke * 1e3,
+                o.set
+            ),
+            duration,
+            tool: Some("deck".into()),
+            tool_axis: Some([0.0, 0.0, 1.0]),
+        },
+        numerics: Numerics {
+            dt: 0.0,
+            dt_safety: 0.5,
+            // Rigid: a wide Verlet skin (the fixed stalk pairs are never listed, and the
+            // grid's cells are sized by the ear's spheres, so rebuilds dominate otherwise).
+            skin: if rigid { RIGID_SKIN } else { 0.0 },
+            gravity: if gravity_on { [0.0, 0.0, -g] } else { [0.0; 3] },
+            density_scale: o.mass,
+            seed: o.seed,
+            ..Numerics::default()
+        },
+        capacity: Default::default(),
+        materials,
+        interactions,
+        bond_classes,
+        spheres,
+        chains: Vec::new(),
+        clumps: vec![ClumpDef {
+            name: "ear".into(),
+            spheres: ear_spheres,
+            material: ear_mat.name.clone(),
+            type_id: TYPE_EAR,
+            mass: Some(ear.mass),
+            motion: MotionDef::Free,
+            velocity: [0.0; 3],
+            angular_velocity: [0.0; 3],
+        }],
+        bonds: BondsDef { form: Some(crate::scenario::FormDef { eta: set.eta, rules }), explicit },
+        geometry: vec![GeometryDef {
+            name: "deck".into(),
+            material: steel.name.clone(),
+            position: [0.0, 0.0, top0],
+            velocity: [0.0, 0.0, speed],
+            angular_velocity: [0.0; 3],
+            shapes,
+        }],
+        loads: Vec::new(),
+        rigid_drives: Vec::new(),
+        inputs: Vec::new(),
+        outputs,
+        checks: Vec::new(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Scenario;
+
+    fn file(q: &str) -> ScenarioFile {
+        build(&Options::parse(q).unwrap()).unwrap()
+    }
+
+    #[test]
+    fn bond_zero_is_the_shank_ear_bond() {
+        for (set, stalk) in [("reference", "rigid"), ("calibrated-thesis", "rigid"), ("reference", "clamped")] {
+            let f = file(&format!("set={set}&stalk={stalk}"));
+            let run = Scenario::from_file(f.clone()).unwrap().build().unwrap();
+            let w = run.world();
+            let cls = |name: &str| f.bond_classes.iter().position(|c| c.name == name).unwrap() as u16;
+            let b0 = &w.bonds()[0];
+            let ps = w.particles();
+            assert_eq!(b0.class, cls("shank_ear"));
+            assert_eq!(b0.a, 0, "bond 0 starts at shank #10");
+            assert_eq!(ps[b0.a as usize].type_id, TYPE_SHANK_TIP);
+            assert_eq!(ps[b0.b as usize].type_id, TYPE_EAR);
+            let n = |c: u16| w.bonds().iter().filter(|b| b.class == c).count();
+            assert_eq!(n(cls("shank_ear")), 1);
+            assert_eq!(n(cls("shank")), 9);
+            assert!(n(cls("stalk_shank")) >= 2, "stalk–shank bonds: {}", n(cls("stalk_shank")));
+            // Shank spheres #2…#10 touch nothing unbonded at the start; #1 only bonded skin.
+            let cl = &w.clumps()[0];
+            let r = (cl.position.x.powi(2) + cl.position.y.powi(2)).sqrt();
+            assert!((r - 0.0942).abs() < 1e-4, "ear CM {r} m from the axis");
+            let limit = run.dt();
+            eprintln!(
+                "{set} {stalk}: particles {}, bonds {}, stalk_shank {}, dt {limit:.3e}, ear CM ({:.4}, {:.4}, {:.4}), ear {:.4} kg",
+                ps.len(),
+                w.bonds().len(),
+                n(cls("stalk_shank")),
+                cl.position.x,
+                cl.position.y,
+                cl.position.z,
+                cl.mass
+            );
+        }
+    }
+
+    /// No pair of particles overlaps at the start unless bonded (or in one clump).
+    #[test]
+    fn no_unbonded_overlap_at_start() {
+        let f = file("stalk=clamped");
+        let run = Scenario::from_file(f).unwrap().build().unwrap();
+        let w = run.world();
+        let ps = w.particles();
+        let bonded: std::collections::BTreeSet<(u32, u32)> = w.bonds().iter().map(|b| (b.a.min(b.b), b.a.max(b.b))).collect();
+        // Shank and ear against everything.
+        let movers: Vec<usize> = (0..ps.len()).filter(|&i| ps[i].type_id >= 200).collect();
+        for &i in &movers {
+            for j in 0..ps.len() {
+                if i == j || (ps[i].clump != u32::MAX && ps[i].clump == ps[j].clump) || bonded.contains(&(i.min(j) as u32, i.max(j) as u32)) {
+                    continue;
+                }
+                let d = (ps[i].position - ps[j].position).norm();
+                assert!(d >= ps[i].radius + ps[j].radius - 1e-9, "particles {i} (type {}) and {j} (type {}) overlap by {}", ps[i].type_id, ps[j].type_id, ps[i].radius + ps[j].radius - d);
+            }
+        }
+    }
+
+    /// Trace a run: `ED_SPEC='ED?rate=…' ED_SAMPLES=200 cargo test -p maizedem-lab --release ed::tests::trace -- --ignored --nocapture`.
+    #[test]
+    #[ignore]
+    fn trace() {
+        let spec = std::env::var("ED_SPEC").unwrap_or_else(|_| "ED".into());
+        let samples: usize = std::env::var("ED_SAMPLES").ok().and_then(|s| s.parse().ok()).unwrap_or(100);
+        let s = Scenario::load(&spec).unwrap();
+        let mut run = s.build().unwrap();
+        let names = run.output_names().to_vec();
+        let pick = ["time", "tool_displacement", "tool_force", "detachment_force", "detachment_displacement", "peak_tool_force", "shank_ear_axial", "shank_ear_stress", "ear_lift", "ear_turn", "ear_speed", "broken_bonds", "quasi_static_index"];
+        let idx: Vec<usize> = pick.iter().map(|p| names.iter().position(|n| n == p).unwrap()).collect();
+        eprintln!("{} dt {:.3e} steps {:.0}", s.name(), run.dt(), s.duration() / run.dt());
+        eprintln!("{}", pick.join(" "));
+        let t0 = std::time::Instant::now();
+        for _ in 0..samples {
+            run.advance(s.duration() / samples as f64).unwrap();
+            let v: Vec<String> = idx.iter().map(|&i| format!("{:.4e}", run.output(i).unwrap())).collect();
+            eprintln!("{}", v.join(" "));
+        }
+        eprintln!("wall {:.1} s", t0.elapsed().as_secs_f64());
+        if let Ok(stem) = std::env::var("ED_VTK") {
+            run.write_vtk(std::path::Path::new(&stem)).unwrap();
+        }
+    }
 }

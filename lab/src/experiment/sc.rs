@@ -1,10 +1,195 @@
-//! SC — placeholder until the experiment is built (it refuses with a clear error).
+//! SC — sectional transversal compression (3.5, 5.2.3, Figure 3.3(a), 5.7(a)): a 50 mm
+//! sample cut from the middle of IN-p (free cut ends) between two flat steel planes; the
+//! bottom plane is fixed at the sample's lowest point, the top plane starts just above it
+//! and moves down (−z) at 300 mm/min × `rate` until κ = s / d_IN = 0.75 (Eq. 3.13; the
+//! virtual width after the preload is d_IN of the segment), counted from the preload: the
+//! run covers the gap plus 0.77 d_IN.
+//!
+//! The tool is the top plate (`tool_displacement`, `tool_force`, `tool_work` = Eq. 3.12
+//! integrated every sub-step). Probes: `quasi_static_index` (kinetic energy / tool work),
+//! `peak_force` (running maximum of the tool force), `bottom_plate_force` (the vertical
+//! force on the fixed plate, negative = pushed down; ≈ −tool_force when the sample is in
+//! equilibrium).
+//!
+//! Resolution limit: at κ = 0.75 the plates are 0.25 d_IN apart, but the flattened skin
+//! alone is two particle layers thick, 2 d_p = 2 d_IN / (1 + 1/sin(π/N)): 0.27 d_IN for the
+//! coarse 20-sphere rings, 0.41 d_IN for the coarse 12-sphere rings of Section B (0.15 and
+//! 0.30 d_IN at the thesis's 38 and 18). Where it exceeds 0.25 d_IN the end of the curve is
+//! particles squeezed between the plates (Hertz overlaps of tens of %), not the stalk.
+//!
+//! Also the shared pieces of the quasi-static stalk experiments SC, LC and TB
+//! ([`Common`]): options, real and scaled tool speed, numerics, name and description.
 
-use super::Options;
-use crate::error::{LabError, Result};
-use crate::scenario::ScenarioFile;
+use super::{apparatus, number, probe, quasi_static_probe, Options};
+use crate::error::Result;
+use crate::plant::{internode_sample, ParameterSet, PlantData, StalkSegment};
+use crate::scenario::{GeometryDef, Meta, Numerics, OutputDef, ScenarioFile, ShapeDef};
+
+/// Default loading-rate factor of SC: 300 mm/min × 400 = 2 m/s. Measured on the coarse
+/// IN-4 (reference set, seed 0): the work to κ = 0.75 from the 2 N preload is 34.86 /
+/// 35.64 / 35.58 / 39.92 / 41.45 J at rate 100 / 200 / 400 / 800 / 1600, so halving 400
+/// moves it by 0.2 % and halving 800 by 12 % (lab/tests/quasi_static.rs checks 400 vs
+/// 200). A run takes ~17600 steps (~12 s on one core).
+pub const DEFAULT_RATE: f64 = 400.0;
+
+/// Fraction of the stability limit used for the time step of SC, LC and TB. The
+/// thesis's 0.1 (5.3.1) is a factor on a single-spring estimate √(m_min/k_max); our limit
+/// is already the network's 2/ω_max (or Rayleigh's), so less margin is needed. Measured
+/// (SC, coarse IN-4, rate 200): work to κ = 0.75 of 35.55 / 35.64 / 32.63 J at 0.3 / 0.5
+/// / 0.9 — 0.5 is converged, 0.9 is not.
+pub(super) const DT_SAFETY: f64 = 0.5;
+
+/// Gap (m) between the tool and the sample at the start.
+pub(super) const START_GAP: f64 = 0.2e-3;
+
+/// The runs go this fraction past the end point (κ = 0.75, the TB stroke), so that the end
+/// point counted from the preload (reached a little after the gap) is inside the run.
+pub(super) const END_MARGIN: f64 = 0.02;
+
+/// Everything SC, LC and TB share.
+pub(super) struct Common {
+    /// Parameter set.
+    pub set: ParameterSet,
+    /// Plant data.
+    pub plant: PlantData,
+    /// Apparatus table.
+    pub app: toml::Table,
+    /// Loading-rate factor used.
+    pub rate: f64,
+    /// Real test speed (m/s).
+    pub real_speed: f64,
+    /// Tool speed in the run (m/s) = real × rate.
+    pub speed: f64,
+}
+
+impl Common {
+    /// Load the data of experiment `section` with its real `speed_mm_per_min`.
+    pub fn new(o: &Options, section: &str, default_rate: f64) -> Result<Common> {
+        let set = ParameterSet::load(&o.set)?;
+        let plant = PlantData::load()?;
+        let app = apparatus()?;
+        let rate = o.rate.unwrap_or(default_rate);
+        let real_speed = number(&app, section, "speed_mm_per_min")? * 1e-3 / 60.0;
+        Ok(Common { set, plant, app, rate, real_speed, speed: real_speed * rate })
+    }
+
+    /// The scenario name with every option.
+    pub fn name(&self, exp: &str, o: &Options, extra: &str) -> String {
+        format!(
+            "{exp}?internode={}&resolution={}&set={}&rate={}&mass={}&seed={}{extra}",
+            o.internode,
+            o.resolution.name(),
+            o.set,
+            self.rate,
+            o.mass,
+            o.seed
+        )
+    }
+
+    /// The accelerations, for the description.
+    pub fn accelerations(&self, o: &Options) -> String {
+        format!(
+            "tool speed {:.4} m/s = real test speed {} mm/min × rate {}, density scale {}, parameter set {}, resolution {}",
+            self.speed,
+            self.real_speed * 60e3,
+            self.rate,
+            o.mass,
+            o.set,
+            o.resolution.name()
+        )
+    }
+
+    /// Numerics: dt = DT_SAFETY × the stability limit, symplectic Euler, no gravity (5.3:
+    /// only the tool loads the specimen), density scale = `mass`.
+    pub fn numerics(&self, o: &Options) -> Numerics {
+        Numerics { dt: 0.0, dt_safety: DT_SAFETY, integrator: "symplectic_euler".into(), gravity: [0.0; 3], density_scale: o.mass, skin: 0.0, seed: o.seed }
+    }
+}
+
+/// Lowest and highest point (z ∓ r) and the axial extent (x ∓ r) of a segment.
+pub(super) fn extent(seg: &StalkSegment) -> (f64, f64, f64, f64) {
+    let mut e = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    for s in &seg.spheres {
+        e.0 = e.0.min(s.position[2] - s.radius);
+        e.1 = e.1.max(s.position[2] + s.radius);
+        e.2 = e.2.min(s.position[0] - s.radius);
+        e.3 = e.3.max(s.position[0] + s.radius);
+    }
+    e
+}
+
+/// Axis height of a cylinder (`radius`, axis along y, at `x`) that just touches the
+/// segment without overlap: from above (`above`) the highest sphere contact, from below the
+/// lowest. Over the groove between two layers this differs from the sample's top (bottom)
+/// ± radius (by 0.4 mm for the 1 mm LC edge on the coarse IN-4).
+pub(super) fn cylinder_touch(seg: &StalkSegment, x: f64, radius: f64, above: bool) -> f64 {
+    let mut z = if above { f64::NEG_INFINITY } else { f64::INFINITY };
+    for s in &seg.spheres {
+        let (dx, reach) = (s.position[0] - x, radius + s.radius);
+        if dx.abs() < reach {
+            let h = (reach * reach - dx * dx).sqrt();
+            z = if above { z.max(s.position[2] + h) } else { z.min(s.position[2] - h) };
+        }
+    }
+    z
+}
+
+/// A fixed or moving steel body.
+pub(super) fn body(name: &str, material: &str, position: [f64; 3], velocity: [f64; 3], shapes: Vec<ShapeDef>) -> GeometryDef {
+    GeometryDef { name: name.into(), material: material.into(), position, velocity, angular_velocity: [0.0; 3], shapes }
+}
+
+/// The probes every stalk experiment reports: quasi-static index, peak tool force, and the
+/// vertical force on the fixed body `fixed`.
+pub(super) fn standard_probes(fixed: &str, fixed_what: &str) -> Vec<OutputDef> {
+    vec![
+        quasi_static_probe(),
+        OutputDef { running_max: Some("tool_force".into()), ..probe("peak_force", "N", "largest tool force so far") },
+        OutputDef {
+            geometry: Some(fixed.into()),
+            quantity: "force".into(),
+            component: Some("z".into()),
+            ..probe(&format!("{fixed}_force"), "N", &format!("vertical force of the sample on the {fixed_what} (negative = down; ≈ −tool_force in equilibrium)"))
+        },
+    ]
+}
 
 /// Build the SC scenario.
-pub fn build(_o: &Options) -> Result<ScenarioFile> {
-    Err(LabError::Unknown("experiment SC is not available yet".into()))
+pub fn build(o: &Options) -> Result<ScenarioFile> {
+    o.only(&[])?;
+    let c = Common::new(o, "SC", DEFAULT_RATE)?;
+    let length = number(&c.app, "SC", "sample_length_mm")? * 1e-3;
+    let kappa = number(&c.app, "SC", "kappa_end")?;
+    let seg = internode_sample(&c.set, &c.plant, o.resolution, o.internode, Some(length), o.seed)?;
+    let d = seg.outer_diameter;
+    let (z_lo, z_hi, x_lo, x_hi) = extent(&seg);
+    let x_mid = 0.5 * (x_lo + x_hi);
+    let steel = c.set.steel()?.name;
+    let stroke = kappa * d;
+    let duration = (START_GAP + (kappa + END_MARGIN) * d) / c.speed;
+    let meta = Meta {
+        name: c.name("SC", o, ""),
+        description: format!(
+            "Sectional transversal compression of a {:.1} mm sample of IN-{} (d_IN {:.2} mm, {} spheres) between flat steel planes to κ = {kappa} ({:.2} mm after a {:.1} mm gap; the run goes on to κ = {:.2}); {}",
+            (x_hi - x_lo) * 1e3,
+            o.internode,
+            d * 1e3,
+            seg.sphere_count(),
+            stroke * 1e3,
+            START_GAP * 1e3,
+            kappa + END_MARGIN,
+            c.accelerations(o)
+        ),
+        duration,
+        tool: Some("top_plate".into()),
+        tool_axis: Some([0.0, 0.0, -1.0]),
+    };
+    let mut f = seg.scenario_file(meta);
+    f.numerics = c.numerics(o);
+    f.geometry = vec![
+        body("bottom_plate", &steel, [x_mid, 0.0, z_lo], [0.0; 3], vec![ShapeDef::Plane { point: [0.0; 3], normal: [0.0, 0.0, 1.0] }]),
+        body("top_plate", &steel, [x_mid, 0.0, z_hi + START_GAP], [0.0, 0.0, -c.speed], vec![ShapeDef::Plane { point: [0.0; 3], normal: [0.0, 0.0, -1.0] }]),
+    ];
+    f.outputs = standard_probes("bottom_plate", "bottom plate");
+    Ok(f)
 }

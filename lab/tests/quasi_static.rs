@@ -1,0 +1,194 @@
+//! Quasi-static check of the loading-rate scaling (SPEC 2.5): TB and SC on the coarse IN-4
+//! at the experiment's default rate and at half of it. Halving the acceleration must move
+//! the TB peak force and the SC work to κ = 0.75 (Eq. 3.12 from the preload, 2 N) by < 5 %,
+//! and SC must end with kinetic energy ≪ tool work (quasi_static_index < 0.05).
+//!
+//! SC (rate 400 vs 200, ~17600 + 35000 steps of 1340 spheres, the two runs side by side)
+//! runs by default, in ~25–40 s. TB cannot fit a one-minute budget: it is quasi-static
+//! only at rate ≤ 200 (400 vs 200 moves the peak by 7 %), and 4846 spheres × (30000 +
+//! 60000) steps for just the first 12 mm of the stroke take ~3–4 min of CPU. It is
+//! `#[ignore]`d: `cargo test -p maizedem-lab --release --test quasi_static -- --ignored
+//! --nocapture`. TB runs the first 40 % of its stroke (12 of 30 mm: the peak is at
+//! ~6.5 mm; the measured DoP is 6.2–8.5 mm); `MAIZEDEM_QS_FULL=1` runs the whole stroke.
+//!
+//! `cargo test -p maizedem-lab --test quasi_static -- --nocapture` prints the figures.
+
+use maizedem_lab::experiment::{self, apparatus, number, Options};
+use maizedem_lab::plant::{internode_geometry, PlantData, Resolution};
+use maizedem_lab::Scenario;
+
+/// Communication steps per run.
+const SAMPLES: usize = 200;
+
+/// Largest relative change allowed when the rate is halved.
+const TOLERANCE: f64 = 0.05;
+
+/// Tool displacement (m), tool force (N) and quasi-static index at every sample.
+struct Curve {
+    s: Vec<f64>,
+    f: Vec<f64>,
+    qsi: Vec<f64>,
+    /// Wall-clock seconds.
+    secs: f64,
+}
+
+impl Curve {
+    /// First sample with the force above the preload.
+    fn start(&self, preload: f64) -> usize {
+        self.f.iter().position(|&f| f > preload).expect("the tool never reached the preload")
+    }
+
+    /// Peak force from the preload on: (force, displacement after the preload, index).
+    fn peak(&self, preload: f64) -> (f64, f64, usize) {
+        let k0 = self.start(preload);
+        let k = (k0..self.f.len()).max_by(|&a, &b| self.f[a].total_cmp(&self.f[b])).unwrap();
+        (self.f[k], self.s[k] - self.s[k0], k)
+    }
+
+    /// Work ∫F ds by the trapezoid rule (Eq. 3.12) from the preload to `travel` after it,
+    /// and the force there (linear between samples).
+    fn work_to(&self, preload: f64, travel: f64) -> (f64, f64) {
+        let k0 = self.start(preload);
+        let end = self.s[k0] + travel;
+        assert!(*self.s.last().unwrap() >= end, "the run ends before {:.2} mm after the preload", travel * 1e3);
+        let mut w = 0.0;
+        for k in k0 + 1..self.f.len() {
+            let (s0, s1, f0, f1) = (self.s[k - 1], self.s[k], self.f[k - 1], self.f[k]);
+            if s1 >= end {
+                let fe = f0 + (f1 - f0) * (end - s0) / (s1 - s0);
+                return (w + 0.5 * (f0 + fe) * (end - s0), fe);
+            }
+            w += 0.5 * (f0 + f1) * (s1 - s0);
+        }
+        unreachable!()
+    }
+}
+
+/// Fraction of the TB stroke the test runs (1 with `MAIZEDEM_QS_FULL=1`).
+fn tb_fraction() -> f64 {
+    if std::env::var("MAIZEDEM_QS_FULL").is_ok_and(|v| v == "1") {
+        1.0
+    } else {
+        0.4
+    }
+}
+
+/// Run experiment `name` on the coarse IN-4 at `rate` for `fraction` of its duration.
+fn run(name: &str, rate: f64, fraction: f64) -> Curve {
+    let mut o = Options::parse("internode=4&resolution=coarse&set=reference").unwrap();
+    o.rate = Some(rate);
+    let mut s = Scenario::from_file(experiment::build(name, &o).unwrap()).unwrap();
+    if fraction < 1.0 {
+        let d = s.duration() * fraction;
+        s.set_parameter("scenario.duration", d).unwrap();
+    }
+    let t0 = std::time::Instant::now();
+    let mut r = s.build().unwrap();
+    let idx = |n: &str| r.output_index(n).unwrap_or_else(|| panic!("{name}: no output {n}"));
+    let (is, ifo, iq) = (idx("tool_displacement"), idx("tool_force"), idx("quasi_static_index"));
+    let mut c = Curve { s: Vec::new(), f: Vec::new(), qsi: Vec::new(), secs: 0.0 };
+    let h = s.duration() / SAMPLES as f64;
+    for _ in 0..SAMPLES {
+        r.advance(h).unwrap();
+        c.s.push(r.output(is).unwrap());
+        c.f.push(r.output(ifo).unwrap());
+        c.qsi.push(r.output(iq).unwrap());
+    }
+    c.secs = t0.elapsed().as_secs_f64();
+    c
+}
+
+/// The experiment at its default rate and at half of it, run side by side.
+fn pair(name: &str, default_rate: f64, fraction: f64) -> (Curve, Curve) {
+    std::thread::scope(|sc| {
+        let slow = sc.spawn(|| run(name, 0.5 * default_rate, fraction));
+        let fast = run(name, default_rate, fraction);
+        (fast, slow.join().unwrap())
+    })
+}
+
+fn preload(section: &str) -> f64 {
+    number(&apparatus().unwrap(), section, "preload_N").unwrap()
+}
+
+fn change(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs()
+}
+
+#[test]
+#[ignore = "slow (~3–4 min of CPU): TB needs rate ≤ 200 on 4846 spheres"]
+fn tb_peak_force_is_rate_independent() {
+    let rate = experiment::tb::DEFAULT_RATE;
+    let pre = preload("TB");
+    let fraction = tb_fraction();
+    let (fast, slow) = pair("TB", rate, fraction);
+    let (pf, sf, kf) = fast.peak(pre);
+    let (ps, ss, ks) = slow.peak(pre);
+    let d = change(pf, ps);
+    println!(
+        "TB IN-4 coarse ({:.0} % of the stroke): peak {pf:.2} N at {:.2} mm (qsi {:.2e}) at rate {rate} [{:.1} s]; {ps:.2} N at {:.2} mm (qsi {:.2e}) at rate {} [{:.1} s]; change {:.2} %",
+        100.0 * fraction,
+        sf * 1e3,
+        fast.qsi[kf],
+        fast.secs,
+        ss * 1e3,
+        slow.qsi[ks],
+        0.5 * rate,
+        slow.secs,
+        100.0 * d
+    );
+    // With a shortened stroke: a maximum inside the window, not the force still rising.
+    for (c, k) in [(&fast, kf), (&slow, ks)] {
+        assert!(fraction == 1.0 || k < c.f.len() * 9 / 10, "TB: the force still rises at the end of the window ({:.1} mm)", c.s[c.s.len() - 1] * 1e3);
+    }
+    assert!(d < TOLERANCE, "TB peak force moves by {:.2} % when the rate is halved", 100.0 * d);
+}
+
+#[test]
+fn sc_work_is_rate_independent() {
+    let rate = experiment::sc::DEFAULT_RATE;
+    let pre = preload("SC");
+    let kappa = number(&apparatus().unwrap(), "SC", "kappa_end").unwrap();
+    let d = internode_geometry(&PlantData::load().unwrap(), Resolution::Coarse, 4).unwrap().outer_diameter;
+    let (fast, slow) = pair("SC", rate, 1.0);
+    let ((wf, ff), (ws, fs)) = (fast.work_to(pre, kappa * d), slow.work_to(pre, kappa * d));
+    let (pf, _, kf) = fast.peak(pre);
+    let (ps, _, ks) = slow.peak(pre);
+    let d = change(wf, ws);
+    let (qf, qs) = (*fast.qsi.last().unwrap(), *slow.qsi.last().unwrap());
+    println!(
+        "SC IN-4 coarse: work {wf:.3} J, F(κ=0.75) {:.0} N, peak {pf:.0} N (qsi {:.2e}), end qsi {qf:.2e} at rate {rate} [{:.1} s]; work {ws:.3} J, F(κ=0.75) {:.0} N, peak {ps:.0} N (qsi {:.2e}), end qsi {qs:.2e} at rate {} [{:.1} s]; work change {:.2} %",
+        ff,
+        fast.qsi[kf],
+        fast.secs,
+        fs,
+        slow.qsi[ks],
+        0.5 * rate,
+        slow.secs,
+        100.0 * d
+    );
+    assert!(d < TOLERANCE, "SC work moves by {:.2} % when the rate is halved", 100.0 * d);
+    assert!(qf < 0.05 && qs < 0.05, "SC ends with kinetic energy / tool work = {qf:.3} (rate {rate}), {qs:.3} (rate {})", 0.5 * rate);
+}
+
+/// Every stalk experiment builds for the ends and the middle of the stalk, with the tool
+/// clear of the sample and the fixed apparatus just touching it (no force before the tool
+/// arrives), its options in the name and its accelerations in the description.
+#[test]
+fn stalk_experiments_build() {
+    for name in ["SC", "LC", "TB"] {
+        for p in [1, 4, 10] {
+            let spec = format!("{name}?internode={p}&rate=1000&mass=2");
+            let s = Scenario::load(&spec).unwrap();
+            assert!(s.name().starts_with(&format!("{name}?internode={p}&resolution=coarse&set=reference&rate=1000&mass=2")), "{}", s.name());
+            assert!(s.description().contains("× rate 1000") && s.description().contains("density scale 2"), "{}", s.description());
+            let mut r = s.build().unwrap();
+            r.step(1).unwrap();
+            let out = |n: &str| r.output(r.output_index(n).unwrap()).unwrap();
+            assert_eq!(out("tool_force"), 0.0, "{spec}: the tool touches the sample at the start");
+            assert_eq!(out("broken_bonds"), 0.0, "{spec}");
+            let fixed = if name == "TB" { "supports_force" } else { "bottom_plate_force" };
+            assert!(out(fixed).abs() < 1e-6, "{spec}: {fixed} = {} N at the start", out(fixed));
+        }
+    }
+}
