@@ -36,29 +36,45 @@
 //!
 //! **Apparatus.** Two steel plates (boxes 250 × 120 × 5 mm, data/apparatus.toml [ED]) at
 //! |Y| ≥ 12.5 mm, X from −50 to 200 mm: the stalk (N-5 d = 20.9 mm) and the shank pass through
-//! the 25 mm slot, the ear (d = 47.5 mm) cannot. One geometry body `deck` (two meshes) moving
-//! +Z from 10 mm below the lowest point of the ear ([ED] start_position); tool = `deck`,
-//! tool_axis +Z. The real apparatus's front plate is not modelled: the ear is lifted by its
-//! tip, turns up on the side plates, and is pulled to the slot by the shank (thesis 6.1.4
-//! had a lifting and a sliding stage on the front plate first). The stalk's lower end is
-//! clamped: every sphere with its centre within the lowest 20 mm (N-5 and the first IN-5
-//! layers, skin and core) is Fixed (clamp length assumed; [ED] clamp_location).
+//! the 25 mm slot, the ear (d = 47.5 mm) cannot. One geometry body `deck` (two box meshes)
+//! moving +Z from 10 mm below the lowest point of the ear ([ED] start_position) for the
+//! 150 mm stroke; tool = `deck`, tool_axis +Z. The real apparatus's front plate is not
+//! modelled (thesis 6.1.4: the ear first lies on it, then slides to the side plates): here the
+//! narrow tip spheres (r < 12.5 mm) dip into the slot, the plate edges catch the ear near its
+//! tip and, with friction 0.9, lift it nearly without turning.
 //!
-//! **Probes.** `tool_force`, `broken_bonds.shank_ear` (standard), bond 0 = the shank–ear
-//! bond (#10 is particle 0 and its only formation partner is ear sphere 1; formation runs
-//! over pairs (i, j > i) in particle order before the explicit bonds, so its first bond is
-//! this one — checked by a test): axial force, tensile stress, intact; `detachment_force` =
-//! running max of `tool_force` (it also holds any earlier peak, e.g. the impact of the plates
-//! on the ear tip at high rates — compare with `shank_ear_peak_axial`), `detachment_time` =
-//! time the bond stayed intact (displacement at detachment = deck speed × it, speed in the
-//! description), the ear's velocity and height, `quasi_static_index`.
+//! **Stalk** (`stalk=`): `rigid` (default) — every stalk sphere Fixed, no stalk bonds, the
+//! IN-5 core left out (unreachable inside the fixed skin); the shank is bonded to fixed skin
+//! spheres. dt ≈ 6e-6 s (set by the shank), ~0.04–0.07 ms/step. `clamped` — the flexible
+//! stalk of the thesis with the spheres whose centre lies in the lowest 20 mm (N-5 and the
+//! first IN-5 layers, skin and core) Fixed (clamp length assumed; [ED] clamp_location "lower
+//! end of IN-5 held fixed"). Its dt is 3.5e-7 s (IN-5 skin and node–core bonds) and a step
+//! costs ~3–6 ms (the contact grid's cells are sized by the ear's 23.7 mm spheres, so list
+//! rebuilds scan ~10³ neighbours per sphere), so any run ≲ 60 s needs ~20 m/s: not
+//! quasi-static (the plates hit the ear with ~200 kN at rate 2000).
 //!
-//! **Options.** `resolution`, `set`, `rate` (default [`DEFAULT_RATE`]), `mass`, `seed`,
-//! `gravity` = `on` (default, 9.81 m/s²: the ear hangs and rests on the plates under its
-//! weight, 2.1 N ≪ the 457 N detachment force) or `off` (the thesis's ED runs, 5.3: "the only
-//! external loading … came from the displacement of the plunger"). The initial shape is
-//! stress-free, so with gravity on the ear first sags a few mm on the shank. `internode` is
-//! not used (the specimen is always IN-5 + IN-6).
+//! **Probes.** `tool_force`, `broken_bonds.shank_ear` (standard); bond 0 is the shank–ear
+//! bond (#10 is particle 0 and its only formation partner is ear sphere 1; formation runs over
+//! pairs (i, j > i) in particle order before the explicit bonds — checked by a test):
+//! `shank_ear_axial`, `shank_ear_stress` (E.40), `shank_ear_intact`; `attached_tool_force` =
+//! tool_force ÷ intact (the ratio output is 0 when the divisor is 0, so it is the tool force
+//! while attached, 0 after), `detachment_force` = its running max (the peak tool force before
+//! the break; it still holds the plates' first impact on the ear, ∝ v^1.2, ≈ 50–90 N at the
+//! default rate), `detachment_displacement` likewise; `peak_tool_force` = running max of
+//! tool_force over the whole run (after the break it catches the loose ear's impacts);
+//! peaks of the bond's axial force and stress; the ear's speed, vertical velocity, lift and
+//! turn; `quasi_static_index`.
+//!
+//! **Options.** `resolution`, `set`, `rate` (default [`DEFAULT_RATE`], `stalk=clamped`
+//! [`DEFAULT_RATE_CLAMPED`]), `mass`, `seed`, `stalk` = `rigid` | `clamped`, `gravity` =
+//! `off` (default) | `on` (9.81 m/s², −Z). Off because the thesis's ED runs had none (5.3:
+//! "the only external loading … came from the displacement of the plunger") and because the
+//! Table 5.2 / ear placement is the shape under the ear's weight, built stress-free here:
+//! with gravity on the ear sags a further ~6.6 mm and swings before the plates arrive (and
+//! falls freely after the break, which costs steps); its weight, 2.1 N, is ~1 % of the forces.
+//! `internode` is not used (the specimen is always IN-5 + IN-6).
+//!
+//! Integrator: symplectic Euler at 0.5 of the stability limit; bond damping ι of the set.
 
 use super::{apparatus, number, probe, quasi_static_probe, Options};
 use crate::error::{LabError, Result};
@@ -66,12 +82,13 @@ use crate::plant::{segment, BondKind, Ear, Layout, ParameterSet, PlantData, Shan
 use crate::scenario::{BondsDef, ClumpDef, FormRule, GeometryDef, Meta, MotionDef, Numerics, OutputDef, ScenarioFile, ShapeDef, SphereDef};
 
 /// Default loading-rate factor (deck speed 600 mm/min × rate) of `stalk=rigid` (the
-/// default): 0.05 m/s, 0.49 M steps, ≈ 25–50 s on one core; the plates' impact on the ear
-/// tip (∝ v^1.2) stays ≈ 110 N, below the detachment force.
+/// default): 0.03 m/s, 0.82 M steps, ≈ 30 s on one core (measured, gravity off); the plates'
+/// first impact on the ear (∝ v^1.2) stays below the pre-break peak (at rate 5 it was 159 N,
+/// above calibrated-thesis's 131 N).
 pub const DEFAULT_RATE: f64 = 3.0;
 /// Default loading-rate factor of `stalk=clamped`: 20 m/s, 21 k steps, ≈ 140 s on one core
-/// (dt 3.5e-7 s from the IN-5 skin and core bonds, ~5 ms/step). Not quasi-static: the plates
-/// hit the ear with ~200 kN. No rate is both ≲ 60 s and meaningful for the flexible stalk.
+/// (dt 3.5e-7 s, ~6 ms/step). Not quasi-static: the plates hit the ear with ~200 kN. No rate
+/// is both ≲ 60 s and meaningful for the flexible stalk (rate 5 would take ~8 M steps).
 pub const DEFAULT_RATE_CLAMPED: f64 = 2000.0;
 
 /// Type id of shank sphere #1 (bonded to the IN-6 skin).
@@ -128,7 +145,7 @@ fn box_mesh(lo: [f64; 3], hi: [f64; 3]) -> ShapeDef {
 /// Build the ED scenario.
 pub fn build(o: &Options) -> Result<ScenarioFile> {
     o.only(&["gravity", "stalk"])?;
-    let gravity_on = o.choice("gravity", &["on", "off"])? == "on";
+    let gravity_on = o.choice("gravity", &["off", "on"])? == "on";
     let stalk_mode = o.choice("stalk", &["rigid", "clamped"])?;
     let rigid = stalk_mode == "rigid";
     let rate = o.rate.unwrap_or(if rigid { DEFAULT_RATE } else { DEFAULT_RATE_CLAMPED });
@@ -298,9 +315,10 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
         scenario: Meta {
             name: format!("ED?resolution={}&set={}&rate={rate}&mass={}&seed={}&gravity={gravity}&stalk={stalk_mode}", res.name(), o.set, o.mass, o.seed),
             description: format!(
-                "Ear detachment: N-5…N-7 stalk ({stalk_count} spheres, {fixed} clamped), shank 10 × d {:.1} mm, ear clump {} spheres {:.1} g tilted {:.1}° below horizontal \
+                "Ear detachment: N-5…N-7 stalk ({stalk_mode}: {stalk_count} spheres, {fixed} fixed), shank #1 at {:.2} of IN-6, shank 10 × d {:.1} mm, ear clump {} spheres {:.1} g tilted {:.1}° below horizontal \
                  (CM {:.1} mm from the axis); deck plates, {:.0} mm slot, +Z at {speed:.4} m/s (600 mm/min × {rate}) from {:.1} mm below the ear, stroke {:.0} mm; \
                  gravity {gravity}; parameter set {}",
+                (base + y1 - in6_lo) / g6.length,
                 shank.diameter * 1e3,
                 ear.spheres.len(),
                 ear.mass * 1e3,
