@@ -25,8 +25,8 @@ use crate::scenario::{Meta, ScenarioFile, ShapeDef};
 
 /// Default loading-rate factor of LC: 300 mm/min × 400 = 2 m/s, as SC (an indentation,
 /// quasi-static at 400 like SC; not in the quasi-static test for cost). Measured on the
-/// coarse IN-4 (reference set, seed 0): rate 400 vs 200 moves the force at κ = 0.75 by
-/// 0.6 % and the work to κ = 0.75 by 3.9 % (with the edge placed 0.4 mm higher than now).
+/// coarse IN-4 (reference set, seed 0): rate 400 vs 200 gives 2174 vs 2250 N at κ = 0.75
+/// (3.4 %) and 10.67 vs 10.30 J to κ = 0.75 (3.6 %). IN-4 takes ~17900 steps (~40 s).
 pub const DEFAULT_RATE: f64 = 400.0;
 
 /// Build the LC scenario.

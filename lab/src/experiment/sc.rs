@@ -28,8 +28,9 @@ use crate::scenario::{GeometryDef, Meta, Numerics, OutputDef, ScenarioFile, Shap
 /// Default loading-rate factor of SC: 300 mm/min × 400 = 2 m/s. Measured on the coarse
 /// IN-4 (reference set, seed 0): the work to κ = 0.75 from the 2 N preload is 34.86 /
 /// 35.64 / 35.58 / 39.92 / 41.45 J at rate 100 / 200 / 400 / 800 / 1600, so halving 400
-/// moves it by 0.2 % and halving 800 by 12 % (lab/tests/quasi_static.rs checks 400 vs
-/// 200). A run takes ~17600 steps (~12 s on one core).
+/// moves it by 0.2 % and halving 800 by 12 % (lab/tests/quasi_static.rs, with the final
+/// run length: 35.72 J at 400 vs 36.50 J at 200, 2.1 %). A run takes ~17600 steps (~13 s
+/// on one core).
 pub const DEFAULT_RATE: f64 = 400.0;
 
 /// Fraction of the stability limit used for the time step of SC, LC and TB. The

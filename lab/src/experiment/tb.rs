@@ -24,8 +24,9 @@ use crate::scenario::{Meta, ScenarioFile, ShapeDef};
 
 /// Default loading-rate factor of TB: 300 mm/min × 200 = 1 m/s. Measured on the coarse
 /// IN-4 (reference set, seed 0; tool force sampled 200 times over the first 12 mm): the
-/// peak is 424.6 / 432.4 / 463.6 N at rate 100 / 200 / 400 (at 6.5–6.6 mm), so halving
-/// 200 moves it by 1.8 % and halving 400 by 7.2 %. The rate
+/// peak is 424 / 440 / 464 N at rate 100 / 200 / 400 (at 6.5–6.6 mm), so halving 200
+/// moves it by 3.6 % (lab/tests/quasi_static.rs, ignored by default for its cost) and
+/// halving 400 by ~7 %. The rate
 /// effect is inertial (the supports lag the tool), not contact damping: particle
 /// restitution 0.9 instead of 0.05 leaves the peak at rate 800 unchanged. Costly:
 /// ~75000 steps of 4846 spheres for IN-4 (~3 min on one core).
