@@ -575,49 +575,15 @@ impl Run {
             Binding::BrokenClass(k) => d.broken_per_class.get(k).copied().unwrap_or(0) as f64,
             Binding::Particle { index, q, c, x0, q0 } => {
                 let p = &w.particles()[index as usize];
-                let v = match q {
-                    BodyQuantity::Position => p.position,
-                    BodyQuantity::Displacement => p.position - x0,
-                    BodyQuantity::Velocity => p.velocity,
-                    BodyQuantity::AngularVelocity => p.angular_velocity,
-                    BodyQuantity::Rotation => rotation_vector(&(p.orientation * q0.inverse())),
-                    BodyQuantity::Force => p.force,
-                    BodyQuantity::Torque => p.torque,
-                    BodyQuantity::Work | BodyQuantity::AngularMomentum => Vec3::zeros(),
-                };
-                c.of(&v)
+                body_value(&BodyState { position: p.position, velocity: p.velocity, angular_velocity: p.angular_velocity, orientation: p.orientation, force: p.force, torque: p.torque, angular_momentum: None, work: None }, q, c, &x0, &q0)
             }
             Binding::Geometry { index, q, c, x0, q0 } => {
                 let g = &w.geometry_bodies()[index as usize];
-                if let BodyQuantity::Work = q {
-                    return g.work;
-                }
-                let v = match q {
-                    BodyQuantity::Position => g.position,
-                    BodyQuantity::Displacement => g.position - x0,
-                    BodyQuantity::Velocity => g.velocity,
-                    BodyQuantity::AngularVelocity => g.angular_velocity,
-                    BodyQuantity::Rotation => rotation_vector(&(g.orientation * q0.inverse())),
-                    BodyQuantity::Force => g.force,
-                    BodyQuantity::Torque => g.torque,
-                    _ => Vec3::zeros(),
-                };
-                c.of(&v)
+                body_value(&BodyState { position: g.position, velocity: g.velocity, angular_velocity: g.angular_velocity, orientation: g.orientation, force: g.force, torque: g.torque, angular_momentum: None, work: Some(g.work) }, q, c, &x0, &q0)
             }
             Binding::Clump { index, q, c, x0, q0 } => {
                 let cl = &w.clumps()[index as usize];
-                let v = match q {
-                    BodyQuantity::Position => cl.position,
-                    BodyQuantity::Displacement => cl.position - x0,
-                    BodyQuantity::Velocity => cl.velocity,
-                    BodyQuantity::AngularVelocity => cl.angular_velocity,
-                    BodyQuantity::Rotation => rotation_vector(&(cl.orientation * q0.inverse())),
-                    BodyQuantity::Force => cl.force,
-                    BodyQuantity::Torque => cl.torque,
-                    BodyQuantity::AngularMomentum => cl.angular_momentum,
-                    BodyQuantity::Work => Vec3::zeros(),
-                };
-                c.of(&v)
+                body_value(&BodyState { position: cl.position, velocity: cl.velocity, angular_velocity: cl.angular_velocity, orientation: cl.orientation, force: cl.force, torque: cl.torque, angular_momentum: Some(cl.angular_momentum), work: None }, q, c, &x0, &q0)
             }
             Binding::Bond { index, q } => bond_value(&w.bonds()[index], q),
             Binding::AllBonds { q } => w.bonds().iter().filter(|b| b.is_intact()).map(|b| bond_value(b, q)).fold(0.0, f64::max),
@@ -772,9 +738,38 @@ impl Run {
     }
 }
 
+/// What a particle, geometry body or clump offers to a probe.
+struct BodyState {
+    position: Vec3,
+    velocity: Vec3,
+    angular_velocity: Vec3,
+    orientation: Quat,
+    force: Vec3,
+    torque: Vec3,
+    angular_momentum: Option<Vec3>,
+    work: Option<f64>,
+}
+
+/// Value of body quantity `q`, component `c`, relative to the start pose (x0, q0); a
+/// quantity the body does not have reads 0.
+fn body_value(b: &BodyState, q: BodyQuantity, c: Component, x0: &Vec3, q0: &Quat) -> f64 {
+    let v = match q {
+        BodyQuantity::Position => b.position,
+        BodyQuantity::Displacement => b.position - x0,
+        BodyQuantity::Velocity => b.velocity,
+        BodyQuantity::AngularVelocity => b.angular_velocity,
+        BodyQuantity::Rotation => rotation_vector(&(b.orientation * q0.inverse())),
+        BodyQuantity::Force => b.force,
+        BodyQuantity::Torque => b.torque,
+        BodyQuantity::AngularMomentum => b.angular_momentum.unwrap_or_else(Vec3::zeros),
+        BodyQuantity::Work => return b.work.unwrap_or(0.0),
+    };
+    c.of(&v)
+}
+
 fn bond_value(b: &maizedem_core::Bond, q: BondQuantity) -> f64 {
     if !b.is_intact() {
-        return if let BondQuantity::Intact = q { 0.0 } else { 0.0 };
+        return 0.0;
     }
     match q {
         BondQuantity::Axial => b.load.axial(),
