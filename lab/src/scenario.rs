@@ -840,37 +840,47 @@ impl Scenario {
                     _ => Err(LabError::Unknown(format!("no parameter '{name}'"))),
                 }
             };
-            match parts.as_slice() {
-                ["scenario", "duration"] => f.scenario.duration = value,
-                ["numerics", "dt"] => f.numerics.dt = value,
-                ["numerics", "dt_safety"] => f.numerics.dt_safety = value,
-                ["numerics", "density_scale"] => f.numerics.density_scale = value,
-                ["numerics", g] if g.starts_with("gravity_") => f.numerics.gravity[axis(&g[8..])?] = value,
-                ["material", m, field] => {
-                    let mat = f.materials.iter_mut().find(|x| x.name == *m).ok_or_else(unknown)?;
-                    match *field {
+            // Names of materials, bond classes and loads may contain dots (the plant's
+            // "skin.IN-4"): the section is the first segment, the field the last, the
+            // name everything between.
+            let (section, field, middle) = match parts.as_slice() {
+                [s, rest @ .., f] => (*s, *f, rest.join(".")),
+                _ => return Err(unknown()),
+            };
+            match (section, field) {
+                ("scenario", "duration") if middle.is_empty() => f.scenario.duration = value,
+                ("numerics", _) if middle.is_empty() => match field {
+                    "dt" => f.numerics.dt = value,
+                    "dt_safety" => f.numerics.dt_safety = value,
+                    "density_scale" => f.numerics.density_scale = value,
+                    g if g.starts_with("gravity_") => f.numerics.gravity[axis(&g[8..])?] = value,
+                    _ => return Err(unknown()),
+                },
+                ("material", field) if !middle.is_empty() => {
+                    let mat = f.materials.iter_mut().find(|x| x.name == middle).ok_or_else(unknown)?;
+                    match field {
                         "youngs_modulus" => mat.youngs_modulus = value,
                         "poisson_ratio" => mat.poisson_ratio = value,
                         "density" => mat.density = value,
                         _ => return Err(unknown()),
                     }
                 }
-                ["interaction", a, b, field] => {
+                ("interaction", field) => {
                     let i = f
                         .interactions
                         .iter_mut()
-                        .find(|i| (i.materials[0] == *a && i.materials[1] == *b) || (i.materials[0] == *b && i.materials[1] == *a))
+                        .find(|i| middle == format!("{}.{}", i.materials[0], i.materials[1]) || middle == format!("{}.{}", i.materials[1], i.materials[0]))
                         .ok_or_else(unknown)?;
-                    match *field {
+                    match field {
                         "restitution" => i.restitution = value,
                         "static_friction" => i.static_friction = value,
                         "rolling_friction" => i.rolling_friction = value,
                         _ => return Err(unknown()),
                     }
                 }
-                ["bond_class", c, field] => {
-                    let bc = f.bond_classes.iter_mut().find(|x| x.name == *c).ok_or_else(unknown)?;
-                    match *field {
+                ("bond_class", field) => {
+                    let bc = f.bond_classes.iter_mut().find(|x| x.name == middle).ok_or_else(unknown)?;
+                    match field {
                         "youngs_modulus" => bc.youngs_modulus = value,
                         "poisson_ratio" => bc.poisson_ratio = value,
                         "radius_multiplier" => bc.radius_multiplier = value,
@@ -881,7 +891,7 @@ impl Scenario {
                         "damping" => bc.damping = value,
                         "yield_stress" | "hardening_modulus" => {
                             let pl = bc.plastic.get_or_insert(PlasticDef { yield_stress: f64::INFINITY, hardening_modulus: 0.0, axial: true, bending: true });
-                            if *field == "yield_stress" {
+                            if field == "yield_stress" {
                                 pl.yield_stress = value
                             } else {
                                 pl.hardening_modulus = value
@@ -890,8 +900,8 @@ impl Scenario {
                         _ => return Err(unknown()),
                     }
                 }
-                ["load", l, field] => {
-                    let ld = f.loads.iter_mut().find(|x| x.name == *l).ok_or_else(unknown)?;
+                ("load", field) => {
+                    let ld = f.loads.iter_mut().find(|x| x.name == middle).ok_or_else(unknown)?;
                     if let Some(c) = field.strip_prefix("force_") {
                         ld.force[axis(c)?] = value;
                     } else if let Some(c) = field.strip_prefix("torque_") {
