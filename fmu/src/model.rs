@@ -7,10 +7,17 @@
 //! `broken_bonds_class_1..8`); the String calculated parameters `input_names`, `probe_names`,
 //! `class_names` name the mapping and `checks` gives the analytic answers of verification
 //! scenarios as `variable=expected:tolerance;...` (absolute tolerance).
+//!
+//! With the String parameter `vtk_path` set (a file stem), the model also writes VTK frames for
+//! ParaView like `maizedem-run --vtk`: frame k is `<vtk_path>_<k>_particles.vtk` and
+//! `<vtk_path>_<k>_bonds.vtk`, k = 0 at fmi2ExitInitializationMode, then one every `vtk_every`
+//! fmi2DoSteps. Writing a frame allocates and does file I/O: it is for inspection runs, not
+//! real-time co-simulation; with `vtk_path` empty (the default) fmi2DoStep stays allocation-free.
 
 #![allow(clippy::neg_cmp_op_on_partial_ord)] // `!(x <= max)` deliberately also catches NaN
 
 use std::ffi::{CStr, CString};
+use std::path::Path;
 use std::sync::OnceLock;
 
 use maizedem_lab::{Run, Scenario};
@@ -76,6 +83,10 @@ pub enum Slot {
     MaxSubsteps,
     /// dt (Real parameter)
     Dt,
+    /// vtk_path (String parameter)
+    VtkPath,
+    /// vtk_every (Integer parameter)
+    VtkEvery,
     /// input_k (0-based)
     Input(u8),
     /// STD_REAL[k]
@@ -96,6 +107,10 @@ pub enum Slot {
     ProbeCount,
     /// class_count
     ClassCount,
+    /// particle_count
+    ParticleCount,
+    /// bond_count
+    BondCount,
     /// a String calculated parameter
     Text(Text),
 }
@@ -141,7 +156,7 @@ macro_rules! probe {
 
 /// The variable table: the one source of truth of modelDescription.xml, the documentation
 /// and the value-reference dispatch. Sorted by value reference.
-pub static VARIABLES: [Variable<Slot>; 52] = [
+pub static VARIABLES: [Variable<Slot>; 56] = [
     var("scenario", 0, T::String, C::Parameter, V::Fixed, EX, Start::String(DEFAULT_SCENARIO), None,
         "built-in scenario name (cantilever, cantilever_stubby, axial_bar, torsion_bar, tensile_break, hertz_impact, incline, rigid_rotation) or path to a scenario .toml file", Slot::Scenario),
     var("overrides", 1, T::String, C::Parameter, V::Fixed, EX, Start::String(""),
@@ -152,6 +167,10 @@ pub static VARIABLES: [Variable<Slot>; 52] = [
         "largest number of internal sub-steps one fmi2DoStep may take; a longer communication step is refused with fmi2Discard", Slot::MaxSubsteps),
     var("dt", 4, T::Real, C::Parameter, V::Fixed, EX, Start::Real(0.0), Some("s"),
         "internal time step; 0 = the scenario's own (numerics.dt, or dt_safety x the stability limit)", Slot::Dt),
+    var("vtk_path", 5, T::String, C::Parameter, V::Fixed, EX, Start::String(""), None,
+        "file stem of VTK output for ParaView (e.g. /tmp/out/sc; relative to the importer's working directory); frame k writes <vtk_path>_<k>_particles.vtk and <vtk_path>_<k>_bonds.vtk, k = 0 at fmi2ExitInitializationMode, then one every vtk_every fmi2DoSteps; the parent directory is created; an unwritable path gives fmi2Error; empty = no VTK. Writing allocates and does file I/O: for inspection runs, not real-time co-simulation", Slot::VtkPath),
+    var("vtk_every", 6, T::Integer, C::Parameter, V::Fixed, EX, Start::Integer(1), None,
+        "write a VTK frame every N-th fmi2DoStep (N >= 1; only with vtk_path set)", Slot::VtkEvery),
     input!("input_1", 100, 0),
     input!("input_2", 101, 1),
     input!("input_3", 102, 2),
@@ -208,6 +227,10 @@ pub static VARIABLES: [Variable<Slot>; 52] = [
         "number of probes of the scenario (only the first 8 are exposed)", Slot::ProbeCount),
     var("class_count", 512, T::Integer, C::CalculatedParameter, V::Fixed, CA, Start::None, None,
         "number of bond classes of the scenario (only the first 8 are exposed)", Slot::ClassCount),
+    var("particle_count", 513, T::Integer, C::CalculatedParameter, V::Fixed, CA, Start::None, None,
+        "number of particles (spheres, clump members included) of the run: the POINTS count of the VTK files", Slot::ParticleCount),
+    var("bond_count", 514, T::Integer, C::CalculatedParameter, V::Fixed, CA, Start::None, None,
+        "number of bonds of the run, intact and broken: the LINES count of the VTK bonds file", Slot::BondCount),
     var("input_names", 520, T::String, C::CalculatedParameter, V::Fixed, CA, Start::None, None,
         "names of the scenario inputs mapped to input_1, input_2, ... (semicolon separated)", Slot::Text(Text::InputNames)),
     var("input_units", 521, T::String, C::CalculatedParameter, V::Fixed, CA, Start::None, None,
@@ -272,6 +295,42 @@ pub struct MaizeLab {
     built: Option<Built>,
     /// Parameters changed since `built` was made.
     dirty: bool,
+    /// VTK output (not part of `Params`: it does not change the run).
+    vtk: Vtk,
+    vtk_path_c: CString,
+}
+
+/// VTK output settings and progress.
+#[derive(Clone, Debug, PartialEq)]
+struct Vtk {
+    /// File stem; empty = no VTK.
+    path: String,
+    /// A frame every `every`-th fmi2DoStep (>= 1).
+    every: i32,
+    /// fmi2DoSteps since fmi2ExitInitializationMode (frame k is written after step k * every).
+    steps: u64,
+}
+
+impl Default for Vtk {
+    fn default() -> Self {
+        Vtk { path: String::new(), every: 1, steps: 0 }
+    }
+}
+
+/// Write VTK frame `k` of `run` as `<stem>_<k>_particles.vtk` and `<stem>_<k>_bonds.vtk`,
+/// creating the parent directory if missing. Allocates and does file I/O (only called with
+/// vtk_path set); errors name the path and are fmi2Error.
+fn write_vtk_frame(run: &Run, stem: &str, k: u64) -> Result<(), Failure> {
+    let frame = format!("{stem}_{k}");
+    let path = Path::new(&frame);
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| {
+            Failure::error(format!("vtk_path = '{stem}': cannot create the directory '{}' for VTK frame {k}: {e}", dir.display()))
+        })?;
+    }
+    run.write_vtk(path).map_err(|e| {
+        Failure::error(format!("vtk_path = '{stem}': cannot write VTK frame {k} ({frame}_particles.vtk, {frame}_bonds.vtk): {e}"))
+    })
 }
 
 fn cstring(s: &str) -> CString {
@@ -495,6 +554,8 @@ impl Model for MaizeLab {
             input_set: [false; SLOTS],
             built: None,
             dirty: true,
+            vtk: Vtk::default(),
+            vtk_path_c: CString::default(),
         }
     }
 
@@ -503,13 +564,20 @@ impl Model for MaizeLab {
     }
 
     fn exit_initialization(&mut self, log: &Logger) -> Result<Status, Failure> {
-        if self.dirty || self.built.is_none() {
-            return self.rebuild(log);
+        let status = if self.dirty || self.built.is_none() { self.rebuild(log)? } else { Status::Ok };
+        self.vtk.steps = 0;
+        if !self.vtk.path.is_empty() {
+            let b = self.built.as_ref().ok_or_else(|| Failure::error("no scenario is built"))?;
+            write_vtk_frame(&b.run, &self.vtk.path, 0)?;
+            log.info(format_args!(
+                "VTK frame 0 written to {}_0_particles.vtk and {}_0_bonds.vtk; then one frame every {} fmi2DoStep(s) (VTK writing allocates and does file I/O)",
+                self.vtk.path, self.vtk.path, self.vtk.every
+            ));
         }
-        Ok(Status::Ok)
+        Ok(status)
     }
 
-    fn do_step(&mut self, t: f64, h: f64, _log: &Logger) -> Result<(), StepFailure> {
+    fn do_step(&mut self, t: f64, h: f64, log: &Logger) -> Result<(), StepFailure> {
         let max = self.p.max_substeps;
         let Some(b) = self.built.as_mut() else {
             return Err(StepFailure { failure: Failure::error("no scenario is built"), reached: t });
@@ -526,7 +594,26 @@ impl Model for MaizeLab {
         }
         let t0 = b.run.time();
         match b.run.advance(h) {
-            Ok(()) => Ok(()),
+            Ok(()) => {
+                self.vtk.steps += 1;
+                // Nothing below runs (nor allocates) with vtk_path empty.
+                let every = self.vtk.every as u64;
+                let k = self.vtk.steps / every;
+                if !self.vtk.path.is_empty() && k * every == self.vtk.steps {
+                    if let Err(f) = write_vtk_frame(&b.run, &self.vtk.path, k) {
+                        let reached = t + (b.run.time() - t0);
+                        return Err(StepFailure {
+                            failure: Failure::error(format!(
+                                "{}; the step itself was computed (the engine is at t = {reached} s); roll back with fmi2SetFMUstate or reset",
+                                f.message
+                            )),
+                            reached,
+                        });
+                    }
+                    log.info(format_args!("VTK frame {k} written ({}_{k}_particles.vtk, {}_{k}_bonds.vtk)", self.vtk.path, self.vtk.path));
+                }
+                Ok(())
+            }
             Err(e) => {
                 let reached = t + (b.run.time() - t0);
                 Err(StepFailure {
@@ -565,6 +652,7 @@ impl Model for MaizeLab {
         match slot {
             Slot::Seed => Ok(self.p.seed),
             Slot::MaxSubsteps => Ok(self.p.max_substeps),
+            Slot::VtkEvery => Ok(self.vtk.every),
             _ => {
                 let b = self.built(mode, log)?;
                 match slot {
@@ -573,6 +661,8 @@ impl Model for MaizeLab {
                     Slot::InputCount => Ok(b.counts[0]),
                     Slot::ProbeCount => Ok(b.counts[1]),
                     Slot::ClassCount => Ok(b.counts[2]),
+                    Slot::ParticleCount => Ok(b.run.world().particles().len().min(i32::MAX as usize) as i32),
+                    Slot::BondCount => Ok(b.run.world().bonds().len().min(i32::MAX as usize) as i32),
                     s => Err(Failure::error(format!("internal: {s:?} is not an Integer slot"))),
                 }
             }
@@ -587,6 +677,7 @@ impl Model for MaizeLab {
         match slot {
             Slot::Scenario => Ok(&self.scenario_c),
             Slot::Overrides => Ok(&self.overrides_c),
+            Slot::VtkPath => Ok(&self.vtk_path_c),
             Slot::Text(t) => {
                 let b = self.built(mode, log)?;
                 Ok(&b.texts[t as usize])
@@ -638,6 +729,15 @@ impl Model for MaizeLab {
                 self.p.max_substeps = value;
                 Ok(())
             }
+            Slot::VtkEvery => {
+                if value < 1 {
+                    return Err(Failure::error(format!(
+                        "vtk_every = {value} rejected: it must be >= 1 (a VTK frame every N-th fmi2DoStep; leave vtk_path empty for no VTK)"
+                    )));
+                }
+                self.vtk.every = value;
+                Ok(())
+            }
             s => Err(Failure::error(format!("internal: {s:?} is not a settable Integer"))),
         }
     }
@@ -660,6 +760,12 @@ impl Model for MaizeLab {
                 self.p.overrides = value.to_string();
                 self.overrides_c = cstring(value);
             }
+            Slot::VtkPath => {
+                // Not a run parameter: no rebuild.
+                self.vtk.path = value.to_string();
+                self.vtk_path_c = cstring(value);
+                return Ok(());
+            }
             s => return Err(Failure::error(format!("internal: {s:?} is not a settable String"))),
         }
         self.dirty = true;
@@ -667,7 +773,7 @@ impl Model for MaizeLab {
     }
 
     fn save_state(&mut self, out: &mut Vec<u8>, _log: &Logger) -> Result<(), Failure> {
-        out.push(1); // layout version
+        out.push(2); // layout version (2: with the VTK settings)
         for s in [&self.p.scenario, &self.p.overrides] {
             out.extend_from_slice(&(s.len() as u32).to_le_bytes());
             out.extend_from_slice(s.as_bytes());
@@ -680,6 +786,10 @@ impl Model for MaizeLab {
         }
         let mask = self.input_set.iter().enumerate().fold(0u8, |m, (i, s)| m | ((*s as u8) << i));
         out.push(mask);
+        out.extend_from_slice(&(self.vtk.path.len() as u32).to_le_bytes());
+        out.extend_from_slice(self.vtk.path.as_bytes());
+        out.extend_from_slice(&self.vtk.every.to_le_bytes());
+        out.extend_from_slice(&self.vtk.steps.to_le_bytes());
         // A run is saved only when it matches the parameters (not dirty).
         match (&self.built, self.dirty) {
             (Some(b), false) => {
@@ -708,7 +818,7 @@ impl Model for MaizeLab {
             p += n;
             Ok(s)
         };
-        if take(1)?[0] != 1 {
+        if take(1)?[0] != 2 {
             return Err(bad("unknown layout version"));
         }
         let mut strs = [String::new(), String::new()];
@@ -728,6 +838,10 @@ impl Model for MaizeLab {
         for (i, s) in input_set.iter_mut().enumerate() {
             *s = mask & (1 << i) != 0;
         }
+        let n = u32::from_le_bytes(take(4)?.try_into().unwrap()) as usize;
+        let vtk_path = std::str::from_utf8(take(n)?).map_err(|_| bad("vtk_path is not UTF-8"))?.to_string();
+        let vtk_every = i32::from_le_bytes(take(4)?.try_into().unwrap());
+        let vtk_steps = u64::from_le_bytes(take(8)?.try_into().unwrap());
         let has_run = take(1)?[0];
         let run_bytes = match has_run {
             0 => None,
@@ -740,7 +854,7 @@ impl Model for MaizeLab {
         if p != bytes.len() {
             return Err(bad("trailing bytes"));
         }
-        if max_substeps < 1 || !(dt >= 0.0 && dt.is_finite()) || inputs.iter().any(|x| !x.is_finite()) {
+        if max_substeps < 1 || vtk_every < 1 || !(dt >= 0.0 && dt.is_finite()) || inputs.iter().any(|x| !x.is_finite()) {
             return Err(bad("parameter out of range"));
         }
         let [scenario, overrides] = strs;
@@ -770,6 +884,8 @@ impl Model for MaizeLab {
         self.p = params;
         self.inputs = inputs;
         self.input_set = input_set;
+        self.vtk_path_c = cstring(&vtk_path);
+        self.vtk = Vtk { path: vtk_path, every: vtk_every, steps: vtk_steps };
         Ok(())
     }
 }

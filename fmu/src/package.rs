@@ -57,6 +57,8 @@ state stepFailed (roll back with fmi2SetFMUstate, or terminate).</li>
 <li><code>overrides</code>: <code>name=value;name=value</code> with the scenario's parameter names
 (e.g. <code>bond_class.beam.youngs_modulus=2e9;numerics.dt_safety=0.3</code>), applied with Scenario::set_parameter.</li>
 <li><code>seed</code>: seed of the bond-strength stream (negative = the scenario's own).</li>
+<li><code>vtk_path</code>, <code>vtk_every</code>: VTK output for ParaView (see below); <code>particle_count</code>,
+<code>bond_count</code>: the sizes of the run (the POINTS and LINES counts of the VTK files).</li>
 <li><code>input_1..input_8</code>: the scenario's inputs in their order (<code>input_names</code>, <code>input_units</code>).
 An input not set before fmi2ExitInitializationMode takes the scenario's start value. Unused slots are ignored.
 Setting an input to the value it already has is not re-applied (velocity inputs act as one-shot kinematic changes).</li>
@@ -72,7 +74,20 @@ logger. fmi2Error puts the instance into state <i>error</i>, as the standard say
 fmi2SetFMUstate (roll back to a state taken earlier), fmi2Reset, fmi2FreeInstance and the FMU-state functions are
 accepted. A call out of the standard's order, an unknown value reference, a NaN/infinite Real, a bad scenario file, a
 time step above the stability limit, a capacity exceeded at build and a corrupted serialized state all give fmi2Error.
-A panic inside the engine gives fmi2Fatal. Logging never allocates; fmi2DoStep does not allocate.</p>
+A panic inside the engine gives fmi2Fatal. Logging never allocates; fmi2DoStep does not allocate (with
+<code>vtk_path</code> empty, the default).</p>
+<h2>VTK output (ParaView)</h2>
+<p>With the String parameter <code>vtk_path</code> set to a file stem (e.g. <code>/tmp/out/sc</code>, relative paths
+from the importer's working directory), frame <i>k</i> is written as <code>&lt;vtk_path&gt;_&lt;k&gt;_particles.vtk</code>
+(points with radius, type, velocity, force) and <code>&lt;vtk_path&gt;_&lt;k&gt;_bonds.vtk</code> (lines with broken,
+class, axial/shear force, tensile stress), the same files as <code>maizedem-run --vtk</code>: <i>k</i> = 0 at
+fmi2ExitInitializationMode, then frame <i>k</i> after the (<i>k</i> &times; <code>vtk_every</code>)-th fmi2DoStep
+(<code>vtk_every</code> &ge; 1, default 1; a smaller value is refused with fmi2Error when set). The parent directory is
+created. A path that cannot be created or written gives fmi2Error naming the path (at fmi2ExitInitializationMode, or
+at the fmi2DoStep whose frame failed: that step was computed, roll back with fmi2SetFMUstate). The settings and the
+step counter are part of the FMU state, so a rolled-back run rewrites the same frame numbers. <b>Writing a frame
+allocates and does file I/O</b>: it is for inspection runs, not real-time co-simulation. Empty (the default) = no
+VTK.</p>
 <h2>FMU state</h2>
 <p>fmi2GetFMUstate/fmi2SetFMUstate/fmi2FreeFMUstate and fmi2SerializedFMUstateSize/fmi2SerializeFMUstate/
 fmi2DeSerializeFMUstate are supported: the state holds the parameters, the inputs, the time, the mode and the whole

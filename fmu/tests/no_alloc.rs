@@ -1,6 +1,7 @@
 //! Item 7: fmi2DoStep does not allocate. A counting global allocator counts the allocations
 //! made on this thread while the exported fmi2 functions (called directly through the rlib)
-//! step instantiated, initialised MaizeLab instances.
+//! step instantiated, initialised MaizeLab instances. VTK output (`vtk_path`) allocates and
+//! does file I/O by design; with `vtk_path` empty (the default, or set to "") nothing does.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -69,7 +70,7 @@ fn callbacks() -> CallbackFunctions {
     CallbackFunctions { logger: cb, allocate_memory: None, free_memory: None, step_finished: None, component_environment: std::ptr::null_mut() }
 }
 
-fn run(scenario: &str, logging_on: bool, steps: usize) {
+fn run(scenario: &str, logging_on: bool, steps: usize, vtk_off_explicitly: bool) {
     let cb = callbacks();
     let name = CString::new("alloc-test").unwrap();
     let guid = CString::new(MaizeLab::guid()).unwrap();
@@ -79,6 +80,13 @@ fn run(scenario: &str, logging_on: bool, steps: usize) {
         let sc = CString::new(scenario).unwrap();
         let vr_s = [0u32];
         assert_eq!(fmi2SetString(c, vr_s.as_ptr(), 1, [sc.as_ptr()].as_ptr()), Status::Ok);
+        if vtk_off_explicitly {
+            let vr_vtk = MaizeLab::variables().iter().find(|v| v.name == "vtk_path").unwrap().vr;
+            let vr_every = MaizeLab::variables().iter().find(|v| v.name == "vtk_every").unwrap().vr;
+            let empty = CString::new("").unwrap();
+            assert_eq!(fmi2SetString(c, [vr_vtk].as_ptr(), 1, [empty.as_ptr()].as_ptr()), Status::Ok);
+            assert_eq!(fmi2SetInteger(c, [vr_every].as_ptr(), 1, [1].as_ptr()), Status::Ok);
+        }
         assert_eq!(fmi2SetupExperiment(c, FALSE, 0.0, 0.0, FALSE, 0.0), Status::Ok);
         assert_eq!(fmi2EnterInitializationMode(c), Status::Ok);
         assert_eq!(fmi2ExitInitializationMode(c), Status::Ok);
@@ -121,13 +129,19 @@ fn run(scenario: &str, logging_on: bool, steps: usize) {
 #[test]
 fn do_step_does_not_allocate() {
     for s in ["cantilever", "hertz_impact", "tensile_break", "incline", "torsion_bar"] {
-        run(s, false, 60);
+        run(s, false, 60, false);
     }
 }
 
 #[test]
+fn do_step_does_not_allocate_with_vtk_path_set_to_empty() {
+    run("cantilever", false, 60, true);
+    run("hertz_impact", true, 40, true);
+}
+
+#[test]
 fn do_step_does_not_allocate_even_with_every_log_category_on() {
-    run("hertz_impact", true, 40);
+    run("hertz_impact", true, 40, false);
 }
 
 #[test]
