@@ -4,6 +4,7 @@ compared with the thesis's measurements (data/measurements.toml).
 
     python -m maizedem.validate [--out out/validation] [--set reference] [--jobs 2]
                                 [--resolution coarse] [--only SC,TB] [--internodes 1,4,10]
+                                [--vtk out/vtk]
 
 Writes report.json ({metrics: [{experiment, internode, quantity, unit, measured, simulated,
 rel_error, source}], summary: {n, within_15pct, within_30pct}}), report.md and PNG plots.
@@ -45,13 +46,28 @@ def run_specs(experiments, internodes, set_name, resolution):
     return specs
 
 
-def run_one(fmu_path, spec):
-    """Simulate one experiment; returns its curves (numpy arrays) and metadata."""
+SAMPLES = 400
+VTK_FRAMES = 20
+
+
+def vtk_stem(vtk_dir, spec):
+    """File stem of a run's VTK frames: the scenario name with ?, &, = made file-safe."""
+    return str(pathlib.Path(vtk_dir) / spec.replace("?", "_").replace("&", "_").replace("=", "-"))
+
+
+def run_one(fmu_path, spec, overrides="", fraction=1.0, vtk_dir=None):
+    """Simulate one experiment (with optional parameter `overrides`, "name=value;…", for
+    `fraction` of its duration, writing VTK_FRAMES + 1 VTK frames into `vtk_dir` if given);
+    returns its curves (numpy arrays) and metadata."""
     t0 = time.time()
-    info = fmu.ScenarioInfo(fmu_path, spec)
+    start = {"overrides": overrides} if overrides else {}
+    info = fmu.ScenarioInfo(fmu_path, spec, start)
+    info.duration *= fraction
+    if vtk_dir:  # only for the stepping instance (ScenarioInfo would write a frame 0 too)
+        start = dict(start, vtk_path=vtk_stem(vtk_dir, spec), vtk_every=SAMPLES // VTK_FRAMES)
     probes = [f"probe_{k + 1}" for k in range(len(info.probe_names))]
     outputs = ["tool_displacement", "tool_force", "tool_work", "kinetic_energy", "broken_bonds"] + probes
-    res = fmu.simulate(fmu_path, spec, info.duration, samples=400, outputs=outputs)
+    res = fmu.simulate(fmu_path, spec, info.duration, samples=SAMPLES, outputs=outputs, start_values=start)
     curves = {"time": np.array(res["time"])}
     for o in outputs:
         name = info.probe_names[probes.index(o)] if o in probes else o
@@ -113,6 +129,19 @@ def features(exp, p, run):
         orient = "axial" if "orientation=axial" in spec else "radial"
         v = float(c["rebound_speed"][-1])
         out[(f"bounce_{sheet}_{orient}", "mm")] = 1e3 * v * v / (2 * G)
+    return out
+
+
+def compare(e, p, run, table):
+    """Metrics of one run: its features next to the measured values of the same quantity."""
+    out = []
+    for (q, unit), sim in features(e, p, run).items():
+        meas = table.get((e, q, unit), {}).get(p)
+        if meas is None or sim is None or not math.isfinite(sim):
+            continue
+        v, src = meas
+        out.append({"experiment": e, "internode": p, "quantity": q, "unit": unit, "measured": v,
+                    "simulated": sim, "rel_error": (sim - v) / v, "source": src})
     return out
 
 
@@ -183,6 +212,7 @@ def main(argv=None):
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--only", default="SC,LC,TB,CB,DC,ED,EC")
     ap.add_argument("--internodes", default="1,2,3,4,5,6,7,8,9,10")
+    ap.add_argument("--vtk", default=None, metavar="DIR", help=f"also write {VTK_FRAMES + 1} VTK frames of every run into DIR (ParaView)")
     args = ap.parse_args(argv)
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -194,7 +224,7 @@ def main(argv=None):
     t0 = time.time()
     runs, failures = {}, []
     with cf.ProcessPoolExecutor(max_workers=args.jobs) as pool:
-        futs = {pool.submit(run_one, str(path), spec): (e, p, spec) for e, p, spec in specs}
+        futs = {pool.submit(run_one, str(path), spec, vtk_dir=args.vtk): (e, p, spec) for e, p, spec in specs}
         for k, fut in enumerate(cf.as_completed(futs), 1):
             e, p, spec = futs[fut]
             try:
@@ -211,14 +241,7 @@ def main(argv=None):
     metrics = []
     for key, run in runs.items():
         e = key[0]
-        p = key[1] if e != "EC" else 0
-        for (q, unit), sim in features(e, p, run).items():
-            meas = table.get((e, q, unit), {}).get(p)
-            if meas is None or sim is None or not math.isfinite(sim):
-                continue
-            v, src = meas
-            metrics.append({"experiment": e, "internode": p, "quantity": q, "unit": unit, "measured": v,
-                            "simulated": sim, "rel_error": (sim - v) / v, "source": src})
+        metrics += compare(e, key[1] if e != "EC" else 0, run, table)
     metrics.sort(key=lambda m: (m["experiment"], m["quantity"], m["internode"]))
     n = len(metrics)
     within = lambda tol: sum(abs(m["rel_error"]) <= tol for m in metrics)  # noqa: E731

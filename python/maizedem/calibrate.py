@@ -1,0 +1,379 @@
+"""Calibration of the default (coarse) resolution against the thesis's measurements, with
+scipy, through the MaizeLab FMU (fmpy). Writes data/parameters/calibrated-coarse.toml.
+
+    python -m maizedem.calibrate [--iterations 2] [--jobs 2] [--baseline REPORT.json]
+
+Why a calibration: the reference set (Tables 5.4, 5.5) was calibrated by the thesis for its
+own particles (IN-4 skin d_p 1.4 mm). The coarse skin ring is thicker (20 spheres, 2.5 mm at
+IN-4), so its ring bending stiffness (∝ E t³) and its crushed-layer thickness differ and the
+reference set gives 3–10× the measured forces at the default resolution.
+
+What is fitted, per internode p: four factors k on the reference values (E_B and the
+strengths of a bond class scaled together, so the failure strain of the thesis stays):
+  skin_transversal  — E_B, S_T, S_S of the P41–P42 bonds (ring bending: SC, LC)
+  skin_longitudinal — E_B, S_T, S_S of the P41–P41/P42–P42 bonds (TB)
+  core              — E_B, S_T of core and skin–core bonds, E_P of core particles (Section A)
+  skin_particles    — E_P of the skin particles (Hertz contacts of the crushed skin)
+and, plant-wide, the ear–sheet restitution per sheet (EC).
+
+How (a chord / fixed-Jacobian Gauss–Newton on logarithms):
+ 1. baseline: SC, LC, TB (every internode) and DC (IN-1, IN-10, the measured ones) with the
+    reference set (or the metrics of a validation report, `--baseline`);
+ 2. sensitivities d ln(metric) / d ln(k) from one run per group with k = 0.5, on IN-4 for
+    Section A and IN-8 for Section B (the homogeneity check Σ_j S_j ≈ 1 is printed: scaling
+    every modulus and strength together scales every force and work);
+ 3. per internode, scipy.optimize.least_squares on r = ln(model) − ln(measured) with the
+    log-linear model, bounds 0.02 ≤ k ≤ 5 and a weak pull (0.05) towards the reference;
+ 4. the fitted factors are run for real (the same experiments); the realised residuals are
+    the ones stored; the next iteration linearises around the realised point with the same
+    sensitivities.
+EC: scipy.optimize.least_squares over the restitution of each sheet with real runs (both
+orientations share one value per sheet, so one residual of the two can stay).
+
+Every run is cached in out/calibration/runs.json (by scenario and overrides), so an
+interrupted calibration resumes. Nothing physical is computed here: every number comes from
+an FMU run; this file only fits factors.
+"""
+
+import argparse
+import concurrent.futures as cf
+import datetime
+import json
+import math
+import pathlib
+import sys
+import time
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from . import fmu, measured, validate
+
+REF = measured.load("parameters/reference.toml")
+SECTION_A = range(1, 6)
+SENSITIVITY_INTERNODE = {"A": 4, "B": 8}
+GROUPS = {"A": ["skin_transversal", "skin_longitudinal", "core", "skin_particles"],
+          "B": ["skin_transversal", "skin_longitudinal", "skin_particles"]}
+EXPERIMENTS = ("SC", "LC", "TB", "DC")
+DC_INTERNODES = (1, 10)  # the only measured DC works (4.2.5)
+PERTURBATION = 0.5
+BOUNDS = (math.log(0.02), math.log(5.0))
+PULL = 0.05
+SET_NAME = "calibrated-coarse"
+OUT_TOML = measured.DATA / "parameters" / f"{SET_NAME}.toml"
+
+
+def section(p):
+    return "A" if p in SECTION_A else "B"
+
+
+def bond_ref(cls):
+    return REF["bond_class"][cls]
+
+
+def entries(p, factors):
+    """Override entries {name: value} of internode p for group factors {group: k}."""
+    out = {}
+
+    def bond(cls, fields, k):
+        for f in fields:
+            v = bond_ref(cls)[f]
+            if isinstance(v, (int, float)):
+                out[f"bond_class.{cls}.IN-{p}.{f}"] = k * v
+
+    for g, k in factors.items():
+        if g in ("skin_transversal", "skin_longitudinal"):
+            bond(g, ("youngs_modulus", "tensile_strength", "shear_strength"), k)
+        elif g == "core":
+            for cls in ("core", "skin_core"):
+                bond(cls, ("youngs_modulus", "tensile_strength"), k)
+            out[f"material.core.IN-{p}.youngs_modulus"] = k * REF["material"]["stalk_core"]["youngs_modulus"]
+        elif g == "skin_particles":
+            out[f"material.skin.IN-{p}.youngs_modulus"] = k * REF["material"]["stalk_skin"]["youngs_modulus"]
+        else:
+            raise ValueError(g)
+    return out
+
+
+def override_text(d):
+    return ";".join(f"{k}={v:.9g}" for k, v in sorted(d.items()))
+
+
+def spec(e, p, resolution):
+    return f"{e}?internode={p}&set=reference&resolution={resolution}"
+
+
+class Cache:
+    """Features of every run, by (scenario, overrides); saved after each run."""
+
+    def __init__(self, path):
+        self.path = path
+        self.data = json.loads(path.read_text()) if path.exists() else {}
+
+    def key(self, s, o):
+        return f"{s}|{o}"
+
+    def get(self, s, o):
+        return self.data.get(self.key(s, o))
+
+    def put(self, s, o, value):
+        self.data[self.key(s, o)] = value
+        self.path.write_text(json.dumps(self.data, indent=0))
+
+
+def run_features(fmu_path, s, o):
+    """One FMU run → {"metrics": [...], "seconds": t} (metrics as in the validation report)."""
+    e = s.split("?")[0]
+    p = int(s.split("internode=")[1].split("&")[0]) if "internode=" in s else 0
+    r = validate.run_one(fmu_path, s, o)
+    table = measured.metrics_table()
+    feats = {f"{q}[{u}]": v for (q, u), v in validate.features(e, p, r).items()}
+    return {"features": feats, "metrics": validate.compare(e, p, r, table), "seconds": r["seconds"]}
+
+
+def run_all(fmu_path, jobs, cache, todo):
+    """Run [(scenario, overrides)] not yet cached, `jobs` at a time, with progress."""
+    todo = [(s, o) for s, o in todo if cache.get(s, o) is None]
+    if not todo:
+        return
+    t0 = time.time()
+    with cf.ProcessPoolExecutor(max_workers=jobs) as pool:
+        futs = {pool.submit(run_features, str(fmu_path), s, o): (s, o) for s, o in todo}
+        for k, fut in enumerate(cf.as_completed(futs), 1):
+            s, o = futs[fut]
+            res = fut.result()
+            cache.put(s, o, res)
+            print(f"  [{k}/{len(todo)} {time.time() - t0:6.0f} s] {s} {'(overrides)' if o else ''}: {res['seconds']:.1f} s", flush=True)
+
+
+def experiment_of(s):
+    return s.split("?")[0]
+
+
+def values(cache, s, o):
+    """{(experiment, quantity, unit): simulated} of a cached run (every feature)."""
+    e = experiment_of(s)
+    out = {}
+    for name, v in cache.get(s, o)["features"].items():
+        q, u = name[:-1].split("[")
+        out[(e, q, u)] = v
+    return out
+
+
+def point_runs(p, factors, resolution, dc_everywhere=False):
+    """The runs of one fitted point: SC, LC, TB; DC where it is measured (or always)."""
+    o = override_text(entries(p, factors)) if factors else ""
+    exps = [e for e in EXPERIMENTS if e != "DC" or dc_everywhere or p in DC_INTERNODES]
+    return [(spec(e, p, resolution), o) for e in exps]
+
+
+def collect(cache, runs):
+    out = {}
+    for s, o in runs:
+        out.update(values(cache, s, o))
+    return out
+
+
+def measured_point(p, sim):
+    """{key: (simulated, measured)} for the features of internode p that were measured."""
+    table = measured.metrics_table()
+    out = {}
+    for key, v in sim.items():
+        m = table.get(key, {}).get(p)
+        if m is not None and v is not None and math.isfinite(v):
+            out[key] = (v, m[0])
+    return out
+
+
+def sensitivities(cache, resolution):
+    """{section: {(e, q, u): {group: S}}} from the perturbed runs at the section's internode."""
+    sens = {}
+    for sec, p in SENSITIVITY_INTERNODE.items():
+        base = collect(cache, point_runs(p, {}, resolution, True))
+        sens[sec] = {}
+        for g in GROUPS[sec]:
+            pert = collect(cache, point_runs(p, {g: PERTURBATION}, resolution, True))
+            for key, v0 in base.items():
+                v1 = pert.get(key, float("nan"))
+                if v0 > 0 and v1 > 0:
+                    sens[sec].setdefault(key, {})[g] = math.log(v1 / v0) / math.log(PERTURBATION)
+    return sens
+
+
+def cost(point):
+    return sum(math.log(s / m) ** 2 for s, m in point.values() if s > 0 and m > 0)
+
+
+def fit_internode(p, point, x_point, sens):
+    """Least squares in x = ln k for internode p, linearised at the realised `point`
+    ({key: (simulated, measured)} at x_point)."""
+    sec = section(p)
+    groups = GROUPS[sec]
+    keys = [k for k, (sim, meas) in point.items() if sim > 0 and meas > 0 and len(sens[sec].get(k, {})) == len(groups)]
+    if not keys:
+        return list(x_point)
+    S = np.array([[sens[sec][k][g] for g in groups] for k in keys])
+    y0 = np.array([math.log(point[k][0]) for k in keys])
+    ym = np.array([math.log(point[k][1]) for k in keys])
+    x0 = np.array(x_point)
+
+    def resid(x):
+        return np.concatenate([y0 + S @ (x - x0) - ym, PULL * x])
+
+    return least_squares(resid, x0, bounds=BOUNDS).x.tolist()
+
+
+def fit_ec(fmu_path, jobs, cache):
+    """Ear–sheet restitution per sheet: least squares over real EC runs (both orientations)."""
+    table = measured.metrics_table()
+    out = {}
+    for sheet in ("steel", "polyethylene"):
+        specs = [f"EC?sheet={sheet}&orientation={o}&set=reference" for o in ("axial", "radial")]
+        meas = [table[("EC", f"bounce_{sheet}_{o}", "mm")][0][0] for o in ("axial", "radial")]
+
+        def resid(x, specs=specs, meas=meas, sheet=sheet):
+            o = f"interaction.ear.{sheet}.restitution={float(x[0]):.9g}"
+            run_all(fmu_path, jobs, cache, [(s, o) for s in specs])
+            sims = [next(iter(values(cache, s, o).values())) for s in specs]
+            return np.log(np.array(sims) / np.array(meas))
+
+        sol = least_squares(resid, [0.5], bounds=([0.05], [0.99]), diff_step=[0.02], xtol=1e-4)
+        out[sheet] = {"restitution": float(sol.x[0]), "log_residuals": sol.fun.tolist()}
+        print(f"EC {sheet}: restitution {sol.x[0]:.4f}, ln residuals {np.round(sol.fun, 4).tolist()}", flush=True)
+    return out
+
+
+def fmt(v):
+    if isinstance(v, str):
+        return json.dumps(v, ensure_ascii=False)
+    if isinstance(v, float):
+        return f"{v:.6g}" if math.isfinite(v) else '"inf"'
+    if isinstance(v, list):
+        return "[" + ", ".join(fmt(x) for x in v) + "]"
+    return str(v)
+
+
+def write_set(factors, ec, sens, history, command):
+    """calibrated-coarse.toml: the reference set with per-internode values and the fit."""
+    ref_text = (measured.DATA / "parameters" / "reference.toml").read_text()
+    head, _, body = ref_text.partition("\nschema_version = 1\n")
+    lines = [
+        f"# maizedem — parameter set CALIBRATED FOR THE COARSE (default) RESOLUTION; generated by",
+        f"# `{command}` on {datetime.date.today()} — do not edit by hand, rerun the command.",
+        "# Everything not listed per internode or under [interaction.ear_*] is the reference set",
+        "# (Tables 5.4, 5.5), copied below unchanged. Factors and residuals are in [fit].",
+        "",
+        "schema_version = 1",
+    ]
+    body = body.replace('name = "reference"', f'name = "{SET_NAME}"', 1)
+    body = body.replace('title = "Reference model parameters, Kovacs 2019"',
+                        'title = "Reference parameters refitted for the coarse resolution (python -m maizedem.calibrate)"', 1)
+    body = body.replace('resolution = "thesis (Table 5.1)"', 'resolution = "coarse (the default: skin rings 20 / 12)"', 1)
+    lines.append(body.rstrip())
+    lines.append("")
+    for sheet, key in (("steel", "ear_steel"), ("polyethylene", "ear_polyethylene")):
+        if sheet in ec:
+            lines += [f"[interaction.{key}]",
+                      f'source = "fitted: EC bounce heights on {sheet}, axial and radial (4.2.6), scipy least_squares"',
+                      f"restitution = {ec[sheet]['restitution']:.4f}", "static_friction = 0.9", "rolling_friction = 0.01", ""]
+    for p in sorted(factors):
+        k = {g: math.exp(x) for g, x in factors[p].items()}
+        e_skin = k.get("skin_particles", 1.0) * REF["material"]["stalk_skin"]["youngs_modulus"]
+        lines += [f"[internode.IN-{p}]", f'source = "fitted (python -m maizedem.calibrate); factors in [fit.IN-{p}]"',
+                  f"skin_particle_youngs_modulus = {e_skin:.6g}"]
+        if "core" in k:
+            lines.append(f"core_particle_youngs_modulus = {k['core'] * REF['material']['stalk_core']['youngs_modulus']:.6g}")
+        lines.append("")
+        for cls, g in (("skin_longitudinal", "skin_longitudinal"), ("skin_transversal", "skin_transversal"),
+                       ("core", "core"), ("skin_core", "core")):
+            if g not in k:
+                continue
+            r = bond_ref(cls)
+            lines.append(f"[internode.IN-{p}.{cls}]")
+            lines.append(f'source = "reference [bond_class.{cls}] with E_B and strengths x {k[g]:.4f} (group {g})"')
+            for f in ("youngs_modulus", "tensile_strength", "shear_strength", "compressive_strength"):
+                v = r[f]
+                lines.append(f"{f} = {fmt(k[g] * v if isinstance(v, (int, float)) else v)}")
+            for f in ("poisson_ratio", "strength_cov", "radius_multiplier"):
+                lines.append(f"{f} = {fmt(r[f])}")
+            lines.append("")
+    lines += ["[fit]", f"command = {fmt(command)}", 'method = "chord Gauss-Newton on ln(metric): sensitivities from k = 0.5 runs, scipy.optimize.least_squares per internode"',
+              f"perturbation = {PERTURBATION}", f"pull_towards_reference = {PULL}",
+              f"bounds_k = [{math.exp(BOUNDS[0]):.3g}, {math.exp(BOUNDS[1]):.3g}]",
+              "sensitivity_internodes = " + fmt([f"{sec}: IN-{p}" for sec, p in SENSITIVITY_INTERNODE.items()]), ""]
+    for sec, table in sens.items():
+        lines.append(f"[fit.sensitivity.{sec}]")
+        for (e, q, u), row in sorted(table.items()):
+            lines.append(f'"{e}.{q}" = {{ {", ".join(f"{g} = {v:.4f}" for g, v in row.items())}, sum = {sum(row.values()):.4f} }}')
+        lines.append("")
+    for p in sorted(factors):
+        lines.append(f"[fit.IN-{p}]")
+        lines.append("factors = { " + ", ".join(f"{g} = {math.exp(x):.4f}" for g, x in factors[p].items()) + " }")
+        chosen = min(history[p][1:], key=lambda h: cost(h[1]))
+        for it, (x, h) in enumerate(history[p]):
+            res = ", ".join(f'"{e}.{q}" = {100 * (s / m - 1):+.1f}' for (e, q, u), (s, m) in sorted(h.items()))
+            tag = "reference" if it == 0 else f"iteration_{it - 1}" + ("_stored" if h is chosen[1] else "")
+            lines.append(f"residuals_pct_{tag} = {{ {res} }}")
+        lines.append("")
+    OUT_TOML.write_text("\n".join(lines) + "\n")
+    print(f"wrote {OUT_TOML}")
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--fmu", default=None)
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--iterations", type=int, default=2, help="realised fit iterations after the first linearisation")
+    ap.add_argument("--resolution", default="coarse")
+    ap.add_argument("--cache", default=str(fmu.REPO / "out" / "calibration" / "runs.json"))
+    args = ap.parse_args(argv)
+    shown = [a for a in (argv if argv is not None else sys.argv[1:])]
+    for opt in ("--fmu", "--cache"):  # machine-local paths: not part of the reproducing command
+        while opt in shown:
+            i = shown.index(opt)
+            del shown[i:i + 2]
+    command = "python -m maizedem.calibrate" + "".join(f" {a}" for a in shown)
+    cache_path = pathlib.Path(args.cache)
+    cache_path.parent.mkdir(parents=True, exist_ok=True)
+    cache = Cache(cache_path)
+    path = pathlib.Path(args.fmu) if args.fmu else fmu.build()
+    internodes = list(range(1, 11))
+
+    print("1. baseline (reference set)", flush=True)
+    run_all(path, args.jobs, cache, [r for p in internodes for r in point_runs(p, {}, args.resolution)])
+    print("2. sensitivities", flush=True)
+    sens_runs = [r for sec, p in SENSITIVITY_INTERNODE.items() for f in [{}] + [{g: PERTURBATION} for g in GROUPS[sec]]
+                 for r in point_runs(p, f, args.resolution, True)]
+    run_all(path, args.jobs, cache, sens_runs)
+    sens = sensitivities(cache, args.resolution)
+    for sec, table in sens.items():
+        for key, row in sorted(table.items()):
+            print(f"  {sec} {key[0]} {key[1]}: " + ", ".join(f"{g} {v:+.3f}" for g, v in row.items()) + f"  (sum {sum(row.values()):.3f})")
+    print("3. EC restitution", flush=True)
+    ec = fit_ec(path, args.jobs, cache)
+
+    def realise(p, x):
+        runs = point_runs(p, {g: math.exp(v) for g, v in zip(GROUPS[section(p)], x)}, args.resolution)
+        return runs
+
+    # history[p] = [(x, {key: (simulated, measured)})], the first at the reference set
+    history = {p: [([0.0] * len(GROUPS[section(p)]), measured_point(p, collect(cache, realise(p, [0.0] * len(GROUPS[section(p)])))))]
+               for p in internodes}
+    for it in range(args.iterations + 1):
+        print(f"4.{it} fit and realise", flush=True)
+        new = {p: fit_internode(p, history[p][-1][1], history[p][-1][0], sens) for p in internodes}
+        run_all(path, args.jobs, cache, [r for p in internodes for r in realise(p, new[p])])
+        for p in internodes:
+            history[p].append((new[p], measured_point(p, collect(cache, realise(p, new[p])))))
+        errs = [abs(s / m - 1) for p in internodes for (s, m) in history[p][-1][1].values()]
+        print(f"  iteration {it}: {len(errs)} metrics, {sum(e <= 0.15 for e in errs)} within 15 %, "
+              f"{sum(e <= 0.30 for e in errs)} within 30 %", flush=True)
+    # The stored point of each internode: the realised iterate with the least squared log error.
+    best = {p: min(history[p][1:], key=lambda h: cost(h[1])) for p in internodes}
+    factors = {p: dict(zip(GROUPS[section(p)], best[p][0])) for p in internodes}
+    write_set(factors, ec, sens, history, command)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,97 @@
+"""Our TBBM at the thesis's resolution against the thesis's own EDEM results (6.1): the
+reference set (Table 5.4) on the virtual IN-4, SC, TB and DC, through the MaizeLab FMU.
+
+    python -m maizedem.edem_compare [--out out/edem] [--tb-fraction 0.4] [--jobs 1]
+
+Long (the thesis resolution has ~6× the spheres of the default and a ~2× smaller step):
+run it by hand, not in CI. TB runs `--tb-fraction` of its 30 mm stroke by default (12 mm:
+the EDEM peak is near 6 mm); `--tb-fraction 1` adds the ultimate force. Writes report.json
+and report.md with the EDEM range, our value and the distance to the range.
+"""
+
+import argparse
+import concurrent.futures as cf
+import json
+import pathlib
+import sys
+import time
+
+import numpy as np
+
+from . import fmu, measured, validate
+
+EDEM = measured.load("edem_reference.toml")["reference"]
+
+
+def extract(exp, run):
+    """(quantity, unit, value) rows of one run (post-processing of the recorded curve)."""
+    c = run["curves"]
+    s, f = c["tool_displacement"], c["tool_force"]
+    feats = validate.features(exp, 4, run)
+    rows = []
+    if exp == "SC":
+        rows.append(("F_kappa_0.75", "N", feats.get(("F_kappa_0.75", "N"))))
+    elif exp == "TB":
+        s0, m = validate.after_preload(s, f, validate.PRELOAD["TB"])
+        k = int(np.argmax(np.where(m, f, -np.inf)))
+        rows += [("F_peak", "N", float(f[k])), ("DoP", "mm", float(s0[k] * 1e3))]
+        if s0[-1] >= 0.99 * validate.STROKE_TB_M:
+            rows.append(("F_ultimate", "N", feats.get(("F_ultimate", "N"))))
+    elif exp == "DC":
+        rows += [("F_peak", "N", float(f.max())), ("work", "J", feats.get(("work", "J")))]
+    return rows
+
+
+EDEM_RANGES = {
+    ("SC", "F_kappa_0.75"): ([EDEM["SC"]["F_at_kappa_0_75_mean_N"]] * 2, "6.1.1 (mean of 5 runs)"),
+    ("TB", "F_peak"): (EDEM["TB"]["F_peak_range_N"], "6.1.2"),
+    ("TB", "DoP"): ([EDEM["TB"]["DoP_approx_mm"]] * 2, "6.1.2 ('near 6 mm')"),
+    ("TB", "F_ultimate"): (EDEM["TB"]["F_ultimate_range_N"], "6.1.2"),
+    ("DC", "F_peak"): (EDEM["DC"]["F_peak_range_N"], "6.1.3"),
+    ("DC", "work"): (EDEM["DC"]["work_range_J"], "6.1.3"),
+}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", default=str(fmu.REPO / "out" / "edem"))
+    ap.add_argument("--fmu", default=None)
+    ap.add_argument("--jobs", type=int, default=1)
+    ap.add_argument("--tb-fraction", type=float, default=0.4)
+    ap.add_argument("--only", default="SC,TB,DC")
+    args = ap.parse_args(argv)
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    path = pathlib.Path(args.fmu) if args.fmu else fmu.build()
+    specs = [(e, f"{e}?internode=4&resolution=thesis&set=reference") for e in args.only.split(",")]
+    rows, runs = [], []
+    t0 = time.time()
+    with cf.ProcessPoolExecutor(max_workers=args.jobs) as pool:
+        futs = {pool.submit(validate.run_one, str(path), s, "", args.tb_fraction if e == "TB" else 1.0): (e, s) for e, s in specs}
+        for fut in cf.as_completed(futs):
+            e, s = futs[fut]
+            r = fut.result()
+            runs.append({"spec": s, "seconds": round(r["seconds"], 1), "dt": r["dt"], "simulated_time": r["duration"]})
+            print(f"[{time.time() - t0:6.0f} s] {s}: {r['seconds']:.0f} s", flush=True)
+            for q, u, v in extract(e, r):
+                (lo, hi), src = EDEM_RANGES[(e, q)]
+                dist = 0.0 if lo <= v <= hi else (v - hi) / hi if v > hi else (v - lo) / lo
+                rows.append({"experiment": e, "quantity": q, "unit": u, "edem_min": lo, "edem_max": hi, "ours": v,
+                             "rel_distance_to_range": dist, "source": src})
+    rows.sort(key=lambda r: (r["experiment"], r["quantity"]))
+    (out / "report.json").write_text(json.dumps({"rows": rows, "runs": runs}, indent=1))
+    lines = ["# Thesis resolution, IN-4, reference set: maizedem (TBBM) vs the thesis's EDEM (6.1)", "",
+             "| experiment | quantity | EDEM | ours | distance to the EDEM range | source |", "|---|---|---|---|---|---|"]
+    for r in rows:
+        edem = f"{r['edem_min']:.4g}" if r["edem_min"] == r["edem_max"] else f"{r['edem_min']:.4g}–{r['edem_max']:.4g}"
+        lines.append(f"| {r['experiment']} | {r['quantity']} [{r['unit']}] | {edem} | {r['ours']:.4g} | "
+                     f"{100 * r['rel_distance_to_range']:+.1f} % | {r['source']} |")
+    lines += ["", "| scenario | dt [s] | simulated time [s] | wall [s] |", "|---|---|---|---|"]
+    lines += [f"| `{r['spec']}` | {r['dt']:.3g} | {r['simulated_time']:.4g} | {r['seconds']} |" for r in runs]
+    (out / "report.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,53 @@
+"""The Python side of the main job: the validation report (EC runs, the cheapest experiment)
+with VTK frames, and the calibration's least-squares step on a problem with a known answer."""
+
+import json
+import math
+import pathlib
+import sys
+
+REPO = pathlib.Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(REPO / "python"))
+
+from maizedem import calibrate, validate  # noqa: E402
+
+
+def test_validation_report_and_vtk_frames(fmu_path, tmp_path):
+    out, vtk = tmp_path / "report", tmp_path / "vtk"
+    rc = validate.main(["--fmu", str(fmu_path), "--only", "EC", "--jobs", "1", "--out", str(out), "--vtk", str(vtk)])
+    assert rc == 0
+    rep = json.loads((out / "report.json").read_text())
+    ms = rep["metrics"]
+    assert len(ms) == 4 and {m["quantity"] for m in ms} == {f"bounce_{s}_{o}" for s in ("steel", "polyethylene") for o in ("axial", "radial")}
+    for m in ms:
+        assert set(m) == {"experiment", "internode", "quantity", "unit", "measured", "simulated", "rel_error", "source"}
+        assert m["unit"] == "mm" and m["experiment"] == "EC"
+        assert math.isclose(m["rel_error"], (m["simulated"] - m["measured"]) / m["measured"], rel_tol=1e-12)
+        # a bounce from a 1 m drop is below 1 m and above nothing
+        assert 0.0 < m["simulated"] < 1000.0
+    s = rep["summary"]
+    assert s["n"] == 4
+    assert s["within_15pct"] == sum(abs(m["rel_error"]) <= 0.15 for m in ms)
+    assert s["within_30pct"] == sum(abs(m["rel_error"]) <= 0.30 for m in ms)
+    assert (out / "report.md").read_text().count("| EC |") == 4
+    for spec in validate.run_specs(["EC"], [], "reference", "coarse"):
+        stem = pathlib.Path(validate.vtk_stem(vtk, spec[2]))
+        frames = sorted(stem.parent.glob(stem.name + "_*_particles.vtk"))
+        assert len(frames) == validate.VTK_FRAMES + 1, (spec, len(frames))
+        assert "POINTS 23 " in frames[0].read_text()  # the ear: 23 spheres (Table 5.3)
+
+
+def test_calibration_step_recovers_known_factors():
+    # A log-linear "model" with known sensitivities: the fit must return the factors that
+    # make it equal to the "measurement" (the weak pull towards k = 1 moves them a little).
+    sec = "A"
+    groups = calibrate.GROUPS[sec]
+    truth = [math.log(0.2), math.log(0.6), math.log(1.5), math.log(0.4)]
+    S = {("SC", "F", "N"): [0.6, 0.05, 0.2, 0.15], ("SC", "W", "J"): [0.5, 0.1, 0.3, 0.1],
+         ("LC", "F", "N"): [0.4, 0.1, 0.1, 0.4], ("TB", "F", "N"): [0.1, 0.8, 0.05, 0.05],
+         ("TB", "W", "J"): [0.2, 0.6, 0.1, 0.1], ("LC", "W", "J"): [0.3, 0.2, 0.4, 0.1]}
+    sens = {sec: {k: dict(zip(groups, row)) for k, row in S.items()}}
+    point = {k: (100.0, 100.0 * math.exp(sum(s * x for s, x in zip(row, truth)))) for k, row in S.items()}
+    x = calibrate.fit_internode(4, point, [0.0] * 4, sens)
+    for got, want in zip(x, truth):
+        assert abs(got - want) < 0.05, (x, truth)
