@@ -1,6 +1,7 @@
-//! ED — ear detachment (3.5, 4.2.6, 5.2.3, 6.1.4, 7.2): deck plates with a 25 mm slot move
-//! up along the stalk at 600 mm/min × `rate` and lift a hanging ear until the shank–ear bond
-//! breaks. Detachment force = the peak tool force before the break.
+//! ED — ear detachment (3.5, 4.2.6, 5.2.3, 6.1.4, 7.2): deck plates with a 25 mm slot, closed
+//! at the ear's end by a front plate, move up along the stalk at 600 mm/min × `rate` and lift
+//! a hanging ear until the shank–ear bond breaks. Detachment force = the peak tool force
+//! before the break.
 //!
 //! **Specimen.** The stalk from the centre plane of N-5 to that of N-7: N-5, IN-5 (Section A,
 //! skin + core), N-6, IN-6 (Section B, hollow), N-7, built by [`segment`]. The shank: 10
@@ -34,14 +35,34 @@
 //! the soil at the lower side of N-1 (no stump; assumed) — #1 lands about 3/4 up IN-6 and the
 //! ear tip near N-6; it is clamped to keep #1 a layer away from the nodes.
 //!
-//! **Apparatus.** Two steel plates (boxes 250 × 120 × 5 mm, data/apparatus.toml [ED]) at
-//! |Y| ≥ 12.5 mm, X from −50 to 200 mm: the stalk (N-5 d = 20.9 mm) and the shank pass through
-//! the 25 mm slot, the ear (d = 47.5 mm) cannot. One geometry body `deck` (two box meshes)
-//! moving +Z from 10 mm below the lowest point of the ear ([ED] start_position) for the
-//! 150 mm stroke; tool = `deck`, tool_axis +Z. The real apparatus's front plate is not
-//! modelled (thesis 6.1.4: the ear first lies on it, then slides to the side plates): here the
-//! narrow tip spheres (r < 12.5 mm) dip into the slot, the plate edges catch the ear near its
-//! tip and, with friction 0.9, lift it nearly without turning.
+//! **Apparatus.** A U-shaped steel deck, one geometry body `deck` moving +Z from 10 mm below
+//! the lowest point of the ear ([ED] start_position) for the [ED] stroke (250 mm); tool =
+//! `deck`, tool_axis +Z. Its parts (boxes, data/apparatus.toml [ED]; the thesis prints no
+//! dimension — its CAD model was imported unchanged, 5.2.3 — so every size is assumed there):
+//! two side (deck) plates 250 × 120 × 5 mm at |Y| ≥ 12.5 mm, X from −50 to 200 mm: the stalk
+//! (N-5 d = 20.9 mm) and the shank pass through the 25 mm slot, the ear (d = 47.5 mm) cannot;
+//! and the front plate, which closes the slot (|Y| ≤ 12.5 mm, coplanar, 5 mm thick) from
+//! X = 110 mm — beyond the 103 mm reach of the shank stretched straight along the slot —
+//! to the plates' far end. The hanging ear's tip (X ≈ 130 mm) is its lowest point, so it
+//! first lies on the front plate (6.1.4: "the maize ear lays on the front plate"), then slides
+//! to the side plates and stretches the shank (6.1.4, Figure 6.7(d)). `front_plate=none`
+//! keeps the open slot of before: the narrow tip spheres (r < 12.5 mm) dip into it and the
+//! slot edges catch the ear near its tip (first contact ≈ 19 mm instead of 10 mm).
+//!
+//! What the front plate does (coarse, rate 3, measured): with friction 0.9 and the ear 61.5°
+//! below horizontal, the contact force on the tip lies inside the friction cone along the
+//! line to the shank, so the ear is first wedged: lifted without turning, pressed along its
+//! axis into the shank (bond in compression), the force rising about linearly (6.1.4's
+//! lifting section). `set=reference` (shank E_B 400 MPa) breaks there, through the bending
+//! term of E.40 with the bond in compression: 168 N at 51 mm (no plate: 168 N at 59 mm).
+//! `set=calibrated-thesis` (200 MPa) slips out of the wedge at ≈ 66 mm (the released shank
+//! throws the ear onto the plate: impacts of ≈ 600–620 N), the ear then turns up on the front
+//! plate with ≈ 8 N, lies on the side plates from ≈ 170 mm, stands up on its butt across the
+//! slot and stretches the shank: the bond breaks at 230.6 mm under ≈ 595 N axial force (tool
+//! force ≈ 555 N), the axial term N/A about 17 % of the 40 MPa, the rest bending (no plate:
+//! 109 N at 86 mm, in compression). Pure tension could not give the thesis's 457 N anyway:
+//! N/A = S_T at 3.5 kN (40 MPa × π (5.25 mm)²). The thesis's 118.8–125.2 mm is not reached
+//! with our placement of the shank and the ear.
 //!
 //! **Stalk** (`stalk=`): `rigid` (default) — every stalk sphere Fixed, no stalk bonds, the
 //! IN-5 core left out (unreachable inside the fixed skin); the shank is bonded to fixed skin
@@ -60,16 +81,20 @@
 //! tool_force ÷ intact (the ratio output is 0 when the divisor is 0, so it is the tool force
 //! while attached, 0 after), `detachment_force` = its running max (the peak tool force before
 //! the break; it still holds the plates' first impact on the ear, ∝ v^1.2, ≈ 50–90 N at the
-//! default rate), `detachment_displacement` likewise; `peak_tool_force` = running max of
+//! default rate, and, with the front plate, the impacts of the ear slipping out of its wedge,
+//! which can exceed the stretching peak — then `shank_ear_peak_axial` is the cleaner figure),
+//! `detachment_displacement` likewise; `peak_tool_force` = running max of
 //! tool_force over the whole run (after the break it catches the loose ear's impacts);
 //! peaks of the bond's axial force and stress; the ear's speed, vertical velocity, lift and
 //! turn; `quasi_static_index`.
 //!
 //! **Options.** `resolution`, `set`, `rate` (default [`DEFAULT_RATE`], `stalk=clamped`
 //! [`DEFAULT_RATE_CLAMPED`]), `mass`, `seed`, `stalk` = `rigid` | `clamped`, `gravity` =
-//! `off` (default) | `on` (9.81 m/s², −Z). Off because the thesis's ED runs had none (5.3:
-//! "the only external loading … came from the displacement of the plunger") and because the
-//! Table 5.2 / ear placement is the shape under the ear's weight, built stress-free here:
+//! `off` (default) | `on` (9.81 m/s², −Z), `front_plate` = `on` (default) | `none` (the open
+//! slot of the set-up before the front plate). Gravity is off because the thesis's ED runs
+//! had none (5.3: "the only external loading … came from the displacement of the plunger")
+//! and because the Table 5.2 / ear placement is the shape under the ear's weight, built
+//! stress-free here:
 //! with gravity on the ear sags a further ~6.6 mm and swings before the plates arrive (and
 //! falls freely after the break, which costs steps); its weight, 2.1 N, is ~1 % of the forces.
 //! `internode` is not used (the specimen is always IN-5 + IN-6).
@@ -82,9 +107,10 @@ use crate::plant::{segment, BondKind, Ear, Layout, ParameterSet, PlantData, Shan
 use crate::scenario::{BondsDef, ClumpDef, FormRule, GeometryDef, Meta, MotionDef, Numerics, OutputDef, ScenarioFile, ShapeDef, SphereDef};
 
 /// Default loading-rate factor (deck speed 600 mm/min × rate) of `stalk=rigid` (the
-/// default): 0.03 m/s, 0.82 M steps, ≈ 30 s on one core (measured, gravity off); the plates'
+/// default): 0.03 m/s, 1.37 M steps over the 250 mm stroke, 36–67 s on one core of a busy
+/// machine (measured, gravity off; 0.82 M steps, ≈ 30 s with the former 150 mm); the plates'
 /// first impact on the ear (∝ v^1.2) stays below the pre-break peak (at rate 5 it was 159 N,
-/// above calibrated-thesis's 131 N).
+/// above calibrated-thesis's 131 N, without the front plate).
 pub const DEFAULT_RATE: f64 = 3.0;
 /// Default loading-rate factor of `stalk=clamped`: 20 m/s, 21 k steps, ≈ 140 s on one core
 /// (dt 3.5e-7 s, ~6 ms/step). Not quasi-static: the plates hit the ear with ~200 kN. No rate
@@ -142,10 +168,18 @@ fn box_mesh(lo: [f64; 3], hi: [f64; 3]) -> ShapeDef {
     ShapeDef::Mesh { vertices, triangles }
 }
 
+/// The front plate (body frame of `deck`): a box closing the slot (|Y| ≤ `half`) from X =
+/// `start` to `end`, its top `drop` below the deck plates' top (Z = 0), `thick` thick.
+fn front_plate_mesh(start: f64, end: f64, half: f64, drop: f64, thick: f64) -> ShapeDef {
+    box_mesh([start, -half, -drop - thick], [end, half, -drop])
+}
+
 /// Build the ED scenario.
 pub fn build(o: &Options) -> Result<ScenarioFile> {
-    o.only(&["gravity", "stalk"])?;
+    o.only(&["gravity", "stalk", "front_plate"])?;
     let gravity_on = o.choice("gravity", &["off", "on"])? == "on";
+    let front_mode = o.choice("front_plate", &["on", "none"])?;
+    let front_on = front_mode == "on";
     let stalk_mode = o.choice("stalk", &["rigid", "clamped"])?;
     let rigid = stalk_mode == "rigid";
     let rate = o.rate.unwrap_or(if rigid { DEFAULT_RATE } else { DEFAULT_RATE_CLAMPED });
@@ -160,6 +194,9 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
     let plate_width = number(&app, "ED", "plate_width_mm")? * 1e-3;
     let plate_thick = number(&app, "ED", "plate_thickness_mm")? * 1e-3;
     let stroke = number(&app, "ED", "stroke_mm")? * 1e-3;
+    let front_start = number(&app, "ED", "front_plate_start_mm")? * 1e-3;
+    let front_drop = number(&app, "ED", "front_plate_top_below_deck_mm")? * 1e-3;
+    let front_thick = number(&app, "ED", "front_plate_thickness_mm")? * 1e-3;
     let g = 9.81;
     let placement: toml::Table = toml::from_str(include_str!("../../../data/plant.toml")).map_err(|e| LabError::Parse(format!("data/plant.toml: {e}")))?;
     let pl = |key: &str| -> Result<f64> {
@@ -285,10 +322,17 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
     if x_hi < ear_far {
         return Err(LabError::Invalid(format!("ED: the plates ({x_hi} m) do not reach under the ear tip ({ear_far} m)")));
     }
-    let shapes = vec![
+    let mut shapes = vec![
         box_mesh([x_lo, half, -plate_thick], [x_hi, half + plate_width, 0.0]),
         box_mesh([x_lo, -half - plate_width, -plate_thick], [x_hi, -half, 0.0]),
     ];
+    if front_on {
+        // The front plate closes the slot from `front_start` to the plates' far end.
+        if !(front_start > 0.0 && front_start < x_hi) {
+            return Err(LabError::Invalid(format!("ED: the front plate starts at {front_start} m, outside the deck plates (0…{x_hi} m)")));
+        }
+        shapes.push(front_plate_mesh(front_start, x_hi, half, front_drop, front_thick));
+    }
     let duration = stroke / speed;
 
     // ---------------------------------------------------------------- outputs
@@ -311,12 +355,13 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
     ];
 
     let gravity = if gravity_on { "on" } else { "off" };
+    let front = if front_on { format!("front plate closing the slot beyond {:.0} mm from the stalk axis", front_start * 1e3) } else { "no front plate (slot open to the plates' end)".into() };
     Ok(ScenarioFile {
         scenario: Meta {
-            name: format!("ED?resolution={}&set={}&rate={rate}&mass={}&seed={}&gravity={gravity}&stalk={stalk_mode}", res.name(), o.set, o.mass, o.seed),
+            name: format!("ED?resolution={}&set={}&rate={rate}&mass={}&seed={}&gravity={gravity}&stalk={stalk_mode}&front_plate={front_mode}", res.name(), o.set, o.mass, o.seed),
             description: format!(
                 "Ear detachment: N-5…N-7 stalk ({stalk_mode}: {stalk_count} spheres, {fixed} fixed), shank #1 at {:.2} of IN-6, shank 10 × d {:.1} mm, ear clump {} spheres {:.1} g tilted {:.1}° below horizontal \
-                 (CM {:.1} mm from the axis); deck plates, {:.0} mm slot, +Z at {speed:.4} m/s (600 mm/min × {rate}) from {:.1} mm below the ear, stroke {:.0} mm; \
+                 (CM {:.1} mm from the axis); deck plates, {:.0} mm slot, {front}, +Z at {speed:.4} m/s (600 mm/min × {rate}) from {:.1} mm below the ear, stroke {:.0} mm; \
                  gravity {gravity}; parameter set {}",
                 (base + y1 - in6_lo) / g6.length,
                 shank.diameter * 1e3,
@@ -419,6 +464,56 @@ mod tests {
                 cl.mass
             );
         }
+    }
+
+    /// Bounds [lo, hi] of a box mesh.
+    fn bounds(shape: &ShapeDef) -> ([f64; 3], [f64; 3]) {
+        let ShapeDef::Mesh { vertices, .. } = shape else { panic!("not a mesh") };
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for v in vertices {
+            for k in 0..3 {
+                lo[k] = lo[k].min(v[k]);
+                hi[k] = hi[k].max(v[k]);
+            }
+        }
+        (lo, hi)
+    }
+
+    /// The front plate closes the slot from [ED] front_plate_start_mm to the deck plates' far
+    /// end, coplanar with them; the shank cannot reach it, the ear's lowest point lies over it.
+    #[test]
+    fn front_plate_closes_the_slot_beyond_the_shank() {
+        let app = apparatus().unwrap();
+        let start = number(&app, "ED", "front_plate_start_mm").unwrap() * 1e-3;
+        let half = 0.5e-3 * number(&app, "ED", "deck_plate_gap_mm").unwrap();
+        let f = file("");
+        assert!(f.scenario.name.contains("front_plate=on"), "{}", f.scenario.name);
+        let deck = &f.geometry[0];
+        assert_eq!(deck.shapes.len(), 3, "two side plates and the front plate");
+        let (side_lo, side_hi) = bounds(&deck.shapes[0]);
+        let (lo, hi) = bounds(&deck.shapes[2]);
+        assert!((lo[0] - start).abs() < 1e-12 && (hi[0] - side_hi[0]).abs() < 1e-12, "front plate X {} … {} m", lo[0], hi[0]);
+        assert!((lo[1] + half).abs() < 1e-12 && (hi[1] - half).abs() < 1e-12, "front plate Y {} … {} m (the slot)", lo[1], hi[1]);
+        assert!(hi[2].abs() < 1e-12 && (lo[2] - side_lo[2]).abs() < 1e-12, "front plate Z {} … {} m: coplanar with the side plates", lo[2], hi[2]);
+        assert!(side_lo[1] >= half - 1e-12, "side plate at Y ≥ the half slot");
+        // The shank, even stretched straight along the slot from #1, stays short of it.
+        let shank: Vec<&SphereDef> = f.spheres.iter().filter(|s| (TYPE_SHANK_BASE..=TYPE_SHANK_TIP).contains(&s.type_id)).collect();
+        assert_eq!(shank.len(), 10);
+        let dist = |a: &SphereDef, b: &SphereDef| (0..3).map(|k| (a.position[k] - b.position[k]).powi(2)).sum::<f64>().sqrt();
+        let path: f64 = (1..9).map(|k| dist(shank[k], shank[k + 1])).sum::<f64>() + dist(shank[9], shank[0]);
+        let reach = shank[1].position[0] + path + shank[0].radius;
+        assert!(reach < start, "stretched shank reaches {reach} m, front plate at {start} m");
+        // The ear's lowest point lies over the front plate, 10 mm above the deck's top.
+        let low = f.clumps[0].spheres.iter().min_by(|a, b| (a[2] - a[3]).total_cmp(&(b[2] - b[3]))).unwrap();
+        assert!(low[0] > start && low[0] < hi[0] && low[1].abs() < half, "ear's lowest sphere at X {} m, Y {} m", low[0], low[1]);
+        assert!((low[2] - low[3] - deck.position[2] - START_GAP).abs() < 1e-12);
+        // front_plate=none: the open slot of before.
+        let g = file("front_plate=none");
+        assert!(g.scenario.name.contains("front_plate=none"));
+        assert_eq!(g.geometry[0].shapes.len(), 2);
+        assert_eq!(bounds(&g.geometry[0].shapes[0]), (side_lo, side_hi));
+        assert!(build(&Options::parse("front_plate=maybe").unwrap()).is_err());
     }
 
     /// No pair of particles overlaps at the start unless bonded (or in one clump).
