@@ -122,7 +122,9 @@ def features(exp, p, run):
         out[("F_max", "N")] = float(f[k])
         out[("DoP", "mm")] = float(s[k] * 1e3)
     elif exp == "ED":
-        out[("F_detach", "N")] = float(f.max())
+        # the engine's running maximum of the deck force while the ear is attached (every
+        # step, not only the samples); after the break the loose ear's impacts don't count
+        out[("F_detach", "N")] = float(c["detachment_force"][-1])
     elif exp == "EC":
         spec = run["spec"]
         sheet = "steel" if "sheet=steel" in spec else "polyethylene"
