@@ -45,7 +45,7 @@ import sys
 import time
 
 import numpy as np
-from scipy.optimize import least_squares
+from scipy.optimize import least_squares, root_scalar
 
 from . import fmu, measured, validate
 
@@ -125,7 +125,10 @@ def run_features(fmu_path, s, o):
     """One FMU run → {"metrics": [...], "seconds": t} (metrics as in the validation report)."""
     e = s.split("?")[0]
     p = int(s.split("internode=")[1].split("&")[0]) if "internode=" in s else 0
-    r = validate.run_one(fmu_path, s, o)
+    try:
+        r = validate.run_one(fmu_path, s, o)
+    except Exception as ex:  # fmpy's exceptions do not pickle back to the pool: pass the text
+        raise RuntimeError(f"{s} with overrides '{o}': {ex}") from None
     table = measured.metrics_table()
     feats = {f"{q}[{u}]": v for (q, u), v in validate.features(e, p, r).items()}
     return {"features": feats, "metrics": validate.compare(e, p, r, table), "seconds": r["seconds"]}
@@ -243,6 +246,36 @@ def fit_ec(fmu_path, jobs, cache):
     return out
 
 
+def fit_ed(fmu_path, cache, ec):
+    """Shank–ear tensile strength S_T (Table 5.5: 45 MPa) against the measured detachment
+    force: a secant on ln F(ln S_T) over real ED runs (at most 5), with the fitted EC
+    restitution in place. Returns {"tensile_strength", "force", "log_residual", "runs"}."""
+    target = measured.MEAS["ED"]["pooled_mean_N"]
+    s_ref = bond_ref("shank_ear")["tensile_strength"]
+    extra = f"interaction.ear.steel.restitution={ec['steel']['restitution']:.9g}" if "steel" in ec else ""
+    spec_ed = "ED?set=reference"
+    tried = []
+
+    def g(ln_s):
+        o = f"bond_class.shank_ear.tensile_strength={math.exp(ln_s):.9g}" + (f";{extra}" if extra else "")
+        run_all(fmu_path, 1, cache, [(spec_ed, o)])
+        f = values(cache, spec_ed, o)[("ED", "F_detach", "N")]
+        tried.append((math.exp(ln_s), f))
+        print(f"  ED S_T {math.exp(ln_s) / 1e6:.2f} MPa: F_detach {f:.1f} N", flush=True)
+        return math.log(f / target)
+
+    x0 = math.log(s_ref)
+    g0 = g(x0)
+    x1 = x0 - g0  # F ∝ S_T as the first guess
+    try:
+        root_scalar(g, x0=x0, x1=x1, method="secant", xtol=0.01, maxiter=4)
+    except (RuntimeError, ValueError, ZeroDivisionError):
+        pass
+    s_best, f_best = min(tried, key=lambda t: abs(math.log(t[1] / target)))
+    return {"tensile_strength": s_best, "force": f_best, "log_residual": math.log(f_best / target),
+            "runs": [[round(a / 1e6, 3), round(b, 2)] for a, b in tried]}
+
+
 def fmt(v):
     if isinstance(v, str):
         return json.dumps(v, ensure_ascii=False)
@@ -253,7 +286,7 @@ def fmt(v):
     return str(v)
 
 
-def write_set(factors, ec, sens, history, command):
+def write_set(factors, ec, ed, sens, history, command):
     """calibrated-coarse.toml: the reference set with per-internode values and the fit."""
     ref_text = (measured.DATA / "parameters" / "reference.toml").read_text()
     head, _, body = ref_text.partition("\nschema_version = 1\n")
@@ -269,6 +302,14 @@ def write_set(factors, ec, sens, history, command):
     body = body.replace('title = "Reference model parameters, Kovacs 2019"',
                         'title = "Reference parameters refitted for the coarse resolution (python -m maizedem.calibrate)"', 1)
     body = body.replace('resolution = "thesis (Table 5.1)"', 'resolution = "coarse (the default: skin rings 20 / 12)"', 1)
+    if ed:
+        sec = body.index("[bond_class.shank_ear]")
+        end = body.index("\n[", sec + 1)
+        block = body[sec:end].replace("tensile_strength = 45e6", f"tensile_strength = {ed['tensile_strength']:.4g}\n"
+                                      f"tensile_strength_fitted = \"fitted to the ED detachment force 457.3 N (python -m maizedem.calibrate): "
+                                      f"{ed['force']:.1f} N; secant runs [S_T MPa, F N] = {ed['runs']}; Table 5.5: 45e6\"", 1)
+        assert block != body[sec:end], "reference.toml: shank_ear tensile_strength line not found"
+        body = body[:sec] + block + body[end:]
     lines.append(body.rstrip())
     lines.append("")
     for sheet, key in (("steel", "ear_steel"), ("polyethylene", "ear_polyethylene")):
@@ -351,6 +392,8 @@ def main(argv=None):
             print(f"  {sec} {key[0]} {key[1]}: " + ", ".join(f"{g} {v:+.3f}" for g, v in row.items()) + f"  (sum {sum(row.values()):.3f})")
     print("3. EC restitution", flush=True)
     ec = fit_ec(path, args.jobs, cache)
+    print("3b. ED shank-ear tensile strength", flush=True)
+    ed = fit_ed(path, cache, ec)
 
     def realise(p, x):
         runs = point_runs(p, {g: math.exp(v) for g, v in zip(GROUPS[section(p)], x)}, args.resolution)
@@ -371,7 +414,7 @@ def main(argv=None):
     # The stored point of each internode: the realised iterate with the least squared log error.
     best = {p: min(history[p][1:], key=lambda h: cost(h[1])) for p in internodes}
     factors = {p: dict(zip(GROUPS[section(p)], best[p][0])) for p in internodes}
-    write_set(factors, ec, sens, history, command)
+    write_set(factors, ec, ed, sens, history, command)
     return 0
 
 

@@ -192,8 +192,9 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
         return Err(LabError::Invalid("data/apparatus.toml [DC]: blade thickness, edge angle and height do not make a wedge".into()));
     }
 
+    // Skin and core keep their own materials even when equal (reference set), so that an
+    // override of one (calibration) does not change the other.
     let mut seg = internode_sample(&set, &plant, o.resolution, o.internode, length_mm.map(|l| l * mm), o.seed)?;
-    seg.merge_identical_materials();
     let first = seg.parts.iter().find(|p| p.layers > 0).ok_or_else(|| LabError::Invalid("DC: empty sample".into()))?;
     let d_p = first.particle_diameter;
     let (len, r_out) = (seg.length, 0.5 * seg.outer_diameter);
