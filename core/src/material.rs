@@ -2,8 +2,9 @@
 
 use crate::math::sqrt;
 
-/// Most materials a world holds (particles and geometry together).
-pub const MAX_MATERIALS: usize = 16;
+/// Most materials a world holds (particles and geometry together). The CB stalk IN-1…IN-6
+/// with per-internode calibrated skin and core, seven node densities and steel needs 19.
+pub const MAX_MATERIALS: usize = 32;
 
 /// Elastic material of particles or geometry.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -189,7 +189,8 @@ pub enum InfWord {
 }
 
 impl Strength {
-    fn value(&self) -> f64 {
+    /// The strength in Pa (infinite for "inf").
+    pub fn value(&self) -> f64 {
         match self {
             Strength::Value(v) => *v,
             Strength::Named(_) => f64::INFINITY,

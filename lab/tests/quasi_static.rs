@@ -3,13 +3,12 @@
 //! the TB peak force and the SC work to κ = 0.75 (Eq. 3.12 from the preload, 2 N) by < 5 %,
 //! and SC must end with kinetic energy ≪ tool work (quasi_static_index < 0.05).
 //!
-//! SC (rate 400 vs 200, ~17600 + 35000 steps of 1340 spheres, the two runs side by side)
-//! runs by default, in ~25–40 s. TB cannot fit a one-minute budget: it is quasi-static
-//! only at rate ≤ 200 (400 vs 200 moves the peak by 7 %), and 4846 spheres × (30000 +
-//! 60000) steps for just the first 12 mm of the stroke take ~3–4 min of CPU. It is
-//! `#[ignore]`d: `cargo test -p maizedem-lab --release --test quasi_static -- --ignored
-//! --nocapture`. TB runs the first 40 % of its stroke (12 of 30 mm: the peak is at
-//! ~6.5 mm; the measured DoP is 6.2–8.5 mm); `MAIZEDEM_QS_FULL=1` runs the whole stroke.
+//! Both run on the default set of the coarse resolution (calibrated-coarse, the one the main
+//! job uses): a softer set has slower waves, so the rate that is quasi-static depends on it.
+//! SC: rate 400 vs 200 (~1340 spheres, the two runs side by side, ~30 s). TB: rate 100 vs
+//! 50 on 4846 spheres for the first 40 % of the stroke (12 of 30 mm: the peak is at ~10 mm
+//! with this set; the measured DoP is 6.2–8.5 mm), ~2–4 min of CPU; `MAIZEDEM_QS_FULL=1`
+//! runs the whole stroke.
 //!
 //! `cargo test -p maizedem-lab --test quasi_static -- --nocapture` prints the figures.
 
@@ -75,7 +74,8 @@ fn tb_fraction() -> f64 {
 
 /// Run experiment `name` on the coarse IN-4 at `rate` for `fraction` of its duration.
 fn run(name: &str, rate: f64, fraction: f64) -> Curve {
-    let mut o = Options::parse("internode=4&resolution=coarse&set=reference").unwrap();
+    // The default set of the coarse resolution (calibrated-coarse): the one the main job runs.
+    let mut o = Options::parse("internode=4&resolution=coarse").unwrap();
     o.rate = Some(rate);
     let mut s = Scenario::from_file(experiment::build(name, &o).unwrap()).unwrap();
     if fraction < 1.0 {
@@ -116,7 +116,6 @@ fn change(a: f64, b: f64) -> f64 {
 }
 
 #[test]
-#[ignore = "slow (~3–4 min of CPU): TB needs rate ≤ 200 on 4846 spheres"]
 fn tb_peak_force_is_rate_independent() {
     let rate = experiment::tb::DEFAULT_RATE;
     let pre = preload("TB");
@@ -180,7 +179,7 @@ fn stalk_experiments_build() {
         for p in [1, 4, 10] {
             let spec = format!("{name}?internode={p}&rate=1000&mass=2");
             let s = Scenario::load(&spec).unwrap();
-            assert!(s.name().starts_with(&format!("{name}?internode={p}&resolution=coarse&set=reference&rate=1000&mass=2")), "{}", s.name());
+            assert!(s.name().starts_with(&format!("{name}?internode={p}&resolution=coarse&set=calibrated-coarse&rate=1000&mass=2")), "{}", s.name());
             assert!(s.description().contains("× rate 1000") && s.description().contains("density scale 2"), "{}", s.description());
             let mut r = s.build().unwrap();
             r.step(1).unwrap();

@@ -25,8 +25,9 @@ How (a chord / fixed-Jacobian Gauss–Newton on logarithms):
  3. per internode, scipy.optimize.least_squares on r = ln(model) − ln(measured) with the
     log-linear model, bounds 0.02 ≤ k ≤ 5 and a weak pull (0.05) towards the reference;
  4. the fitted factors are run for real (the same experiments); the realised residuals are
-    the ones stored; the next iteration linearises around the realised point with the same
-    sensitivities.
+    the ones stored; the next iteration linearises around the realised point, with the
+    sensitivities of each internode updated by Broyden's rank-one secant rule from its
+    realised steps, and moves each ln k by at most 2 (trust region).
 EC: scipy.optimize.least_squares over the restitution of each sheet with real runs (both
 orientations share one value per sheet, so one residual of the two can stay).
 
@@ -207,15 +208,16 @@ def cost(point):
     return sum(math.log(s / m) ** 2 for s, m in point.values() if s > 0 and m > 0)
 
 
-def fit_internode(p, point, x_point, sens):
+def fit_internode(p, point, x_point, sens, step=2.0):
     """Least squares in x = ln k for internode p, linearised at the realised `point`
-    ({key: (simulated, measured)} at x_point)."""
-    sec = section(p)
-    groups = GROUPS[sec]
-    keys = [k for k, (sim, meas) in point.items() if sim > 0 and meas > 0 and len(sens[sec].get(k, {})) == len(groups)]
+    ({key: (simulated, measured)} at x_point) with sensitivities `sens` ({key: {group: S}});
+    a step moves each ln k by at most `step` (a trust region: the model is only locally
+    log-linear)."""
+    groups = GROUPS[section(p)]
+    keys = [k for k, (sim, meas) in point.items() if sim > 0 and meas > 0 and len(sens.get(k, {})) == len(groups)]
     if not keys:
         return list(x_point)
-    S = np.array([[sens[sec][k][g] for g in groups] for k in keys])
+    S = np.array([[sens[k][g] for g in groups] for k in keys])
     y0 = np.array([math.log(point[k][0]) for k in keys])
     ym = np.array([math.log(point[k][1]) for k in keys])
     x0 = np.array(x_point)
@@ -223,7 +225,27 @@ def fit_internode(p, point, x_point, sens):
     def resid(x):
         return np.concatenate([y0 + S @ (x - x0) - ym, PULL * x])
 
-    return least_squares(resid, x0, bounds=BOUNDS).x.tolist()
+    lo = np.maximum(BOUNDS[0], x0 - step)
+    hi = np.minimum(BOUNDS[1], x0 + step)
+    return least_squares(resid, np.clip(x0, lo + 1e-9, hi - 1e-9), bounds=(lo, hi)).x.tolist()
+
+
+def broyden(sens, p, old, new):
+    """Rank-one (Broyden) update of internode p's sensitivities from two realised points
+    (x, {key: (simulated, measured)}): the secant condition S Δx = Δ ln(metric)."""
+    groups = GROUPS[section(p)]
+    dx = np.array(new[0]) - np.array(old[0])
+    n2 = float(dx @ dx)
+    if n2 < 1e-12:
+        return sens
+    out = {k: dict(v) for k, v in sens.items()}
+    for k, row in sens.items():
+        if k in old[1] and k in new[1] and old[1][k][0] > 0 and new[1][k][0] > 0 and len(row) == len(groups):
+            s = np.array([row[g] for g in groups])
+            dy = math.log(new[1][k][0] / old[1][k][0])
+            s = s + (dy - s @ dx) * dx / n2
+            out[k] = dict(zip(groups, s.tolist()))
+    return out
 
 
 def fit_ec(fmu_path, jobs, cache):
@@ -272,8 +294,13 @@ def fit_ed(fmu_path, cache, ec):
     except (RuntimeError, ValueError, ZeroDivisionError):
         pass
     s_best, f_best = min(tried, key=lambda t: abs(math.log(t[1] / target)))
-    return {"tensile_strength": s_best, "force": f_best, "log_residual": math.log(f_best / target),
-            "runs": [[round(a / 1e6, 3), round(b, 2)] for a, b in tried]}
+    runs = [[round(a / 1e6, 3), round(b, 2)] for a, b in sorted(set(tried))]
+    if abs(math.log(f_best / target)) > math.log(1.3):
+        # No strength brings the detachment force within 30 %: the force is not a smooth
+        # function of S_T here (a jump between mechanisms), so keep Table 5.5 and report.
+        print(f"  ED: no S_T within 30 % of {target} N (best {f_best:.0f} N); Table 5.5 value kept", flush=True)
+        return {"tensile_strength": s_ref, "force": tried[0][1], "kept_reference": True, "runs": runs}
+    return {"tensile_strength": s_best, "force": f_best, "log_residual": math.log(f_best / target), "runs": runs}
 
 
 def fmt(v):
@@ -302,7 +329,13 @@ def write_set(factors, ec, ed, sens, history, command):
     body = body.replace('title = "Reference model parameters, Kovacs 2019"',
                         'title = "Reference parameters refitted for the coarse resolution (python -m maizedem.calibrate)"', 1)
     body = body.replace('resolution = "thesis (Table 5.1)"', 'resolution = "coarse (the default: skin rings 20 / 12)"', 1)
-    if ed:
+    if ed and ed.get("kept_reference"):
+        sec = body.index("[bond_class.shank_ear]")
+        end = body.index("\n[", sec + 1)
+        body = body[:end] + (f"\nfit_note = \"not refitted: no S_T gave the ED detachment force 457.3 N within 30 % "
+                             f"(secant runs [S_T MPa, F N] = {ed['runs']}: the deck either breaks the wedged bond by bending "
+                             f"or lets the ear slip and stretch the shank, nothing between); Table 5.5 kept\"") + body[end:]
+    elif ed:
         sec = body.index("[bond_class.shank_ear]")
         end = body.index("\n[", sec + 1)
         block = body[sec:end].replace("tensile_strength = 45e6", f"tensile_strength = {ed['tensile_strength']:.4g}\n"
@@ -396,18 +429,20 @@ def main(argv=None):
     ed = fit_ed(path, cache, ec)
 
     def realise(p, x):
-        runs = point_runs(p, {g: math.exp(v) for g, v in zip(GROUPS[section(p)], x)}, args.resolution)
-        return runs
+        factors = {g: math.exp(v) for g, v in zip(GROUPS[section(p)], x)} if any(x) else {}
+        return point_runs(p, factors, args.resolution)
 
     # history[p] = [(x, {key: (simulated, measured)})], the first at the reference set
     history = {p: [([0.0] * len(GROUPS[section(p)]), measured_point(p, collect(cache, realise(p, [0.0] * len(GROUPS[section(p)])))))]
                for p in internodes}
+    local = {p: sens[section(p)] for p in internodes}  # per internode, Broyden-updated
     for it in range(args.iterations + 1):
         print(f"4.{it} fit and realise", flush=True)
-        new = {p: fit_internode(p, history[p][-1][1], history[p][-1][0], sens) for p in internodes}
+        new = {p: fit_internode(p, history[p][-1][1], history[p][-1][0], local[p]) for p in internodes}
         run_all(path, args.jobs, cache, [r for p in internodes for r in realise(p, new[p])])
         for p in internodes:
             history[p].append((new[p], measured_point(p, collect(cache, realise(p, new[p])))))
+            local[p] = broyden(local[p], p, history[p][-2], history[p][-1])
         errs = [abs(s / m - 1) for p in internodes for (s, m) in history[p][-1][1].values()]
         print(f"  iteration {it}: {len(errs)} metrics, {sum(e <= 0.15 for e in errs)} within 15 %, "
               f"{sum(e <= 0.30 for e in errs)} within 30 %", flush=True)

@@ -2,7 +2,7 @@
 resolution through the MaizeLab FMU (fmpy), features extracted from the simulated curves,
 compared with the thesis's measurements (data/measurements.toml).
 
-    python -m maizedem.validate [--out out/validation] [--set reference] [--jobs 2]
+    python -m maizedem.validate [--out out/validation] [--set calibrated-coarse] [--jobs 2]
                                 [--resolution coarse] [--only SC,TB] [--internodes 1,4,10]
                                 [--vtk out/vtk]
 
@@ -46,6 +46,8 @@ def run_specs(experiments, internodes, set_name, resolution):
     return specs
 
 
+# The lab's default of `set` per resolution (lab/src/experiment/mod.rs, default_set).
+DEFAULT_SET = {"coarse": "calibrated-coarse", "thesis": "calibrated-thesis"}
 SAMPLES = 400
 VTK_FRAMES = 20
 
@@ -209,13 +211,15 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", default=str(fmu.REPO / "out" / "validation"))
     ap.add_argument("--fmu", default=None)
-    ap.add_argument("--set", default="reference")
+    ap.add_argument("--set", default=None, help="parameter set (default: the one calibrated for the resolution, "
+                    "calibrated-coarse or calibrated-thesis)")
     ap.add_argument("--resolution", default="coarse")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--only", default="SC,LC,TB,CB,DC,ED,EC")
     ap.add_argument("--internodes", default="1,2,3,4,5,6,7,8,9,10")
     ap.add_argument("--vtk", default=None, metavar="DIR", help=f"also write {VTK_FRAMES + 1} VTK frames of every run into DIR (ParaView)")
     args = ap.parse_args(argv)
+    args.set = args.set or DEFAULT_SET[args.resolution]
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     path = pathlib.Path(args.fmu) if args.fmu else fmu.build()

@@ -30,7 +30,7 @@ def test_validation_report_and_vtk_frames(fmu_path, tmp_path):
     assert s["within_15pct"] == sum(abs(m["rel_error"]) <= 0.15 for m in ms)
     assert s["within_30pct"] == sum(abs(m["rel_error"]) <= 0.30 for m in ms)
     assert (out / "report.md").read_text().count("| EC |") == 4
-    for spec in validate.run_specs(["EC"], [], "reference", "coarse"):
+    for spec in validate.run_specs(["EC"], [], validate.DEFAULT_SET["coarse"], "coarse"):
         stem = pathlib.Path(validate.vtk_stem(vtk, spec[2]))
         frames = sorted(stem.parent.glob(stem.name + "_*_particles.vtk"))
         assert len(frames) == validate.VTK_FRAMES + 1, (spec, len(frames))
@@ -48,6 +48,18 @@ def test_calibration_step_recovers_known_factors():
          ("TB", "W", "J"): [0.2, 0.6, 0.1, 0.1], ("LC", "W", "J"): [0.3, 0.2, 0.4, 0.1]}
     sens = {sec: {k: dict(zip(groups, row)) for k, row in S.items()}}
     point = {k: (100.0, 100.0 * math.exp(sum(s * x for s, x in zip(row, truth)))) for k, row in S.items()}
-    x = calibrate.fit_internode(4, point, [0.0] * 4, sens)
+    x = calibrate.fit_internode(4, point, [0.0] * 4, sens[sec], step=5.0)
     for got, want in zip(x, truth):
         assert abs(got - want) < 0.05, (x, truth)
+    # the trust region: no ln k moves by more than the step
+    x1 = calibrate.fit_internode(4, point, [0.0] * 4, sens[sec], step=0.5)
+    assert max(abs(v) for v in x1) <= 0.5 + 1e-9 and min(x1) < -0.49
+    # Broyden: after the update the sensitivities reproduce the realised step exactly
+    old = ([0.0] * 4, {k: (100.0, 1.0) for k in S})
+    dx = [0.3, -0.2, 0.1, 0.4]
+    new = (dx, {k: (100.0 * math.exp(sum(s * d for s, d in zip(row, dx)) + 0.05), 1.0) for k, row in S.items()})
+    upd = calibrate.broyden(sens[sec], 4, old, new)
+    for k in S:
+        got = sum(upd[k][g] * d for g, d in zip(groups, dx))
+        want = math.log(new[1][k][0] / old[1][k][0])
+        assert abs(got - want) < 1e-12, (k, got, want)

@@ -119,7 +119,7 @@ mod tests {
         let f = build(&Options::default()).unwrap();
         assert!(f.spheres.iter().any(|s| s.motion == MotionDef::Fixed));
         assert!(f.spheres.iter().any(|s| s.motion == MotionDef::Free));
-        assert!(f.materials.len() <= 16, "{} materials", f.materials.len());
+        assert!(f.materials.len() <= maizedem_core::material::MAX_MATERIALS, "{} materials", f.materials.len());
         assert!(build(&Options::parse("load_at=middle").unwrap()).is_ok());
         assert!(build(&Options::parse("load_at=tip").unwrap()).is_err());
     }

@@ -10,7 +10,7 @@
 //! |---|---|---|
 //! | `internode` | 4 | p = 1…10 (the thesis's parametric specimen is IN-4) |
 //! | `resolution` | `coarse` | `coarse` or `thesis` (Table 5.1 counts) |
-//! | `set` | `reference` | parameter set: `reference` (Tables 5.4, 5.5), `calibrated-thesis` (Table 7.1) |
+//! | `set` | the one calibrated for the resolution | parameter set: `calibrated-coarse` (fitted for `coarse`, docs/calibration.md; default there), `calibrated-thesis` (Table 7.1; default for `thesis`), `reference` (Tables 5.4, 5.5) |
 //! | `rate` | per experiment | loading-rate factor: tool speed = real test speed × rate |
 //! | `mass` | 1 | density (mass) scaling factor (inertia only, not weight) |
 //! | `seed` | 0 | seed of packing and bond strengths |
@@ -57,7 +57,7 @@ pub struct Options {
 
 impl Default for Options {
     fn default() -> Self {
-        Options { internode: 4, resolution: Resolution::Coarse, set: "reference".into(), rate: None, mass: 1.0, seed: 0, extra: BTreeMap::new() }
+        Options { internode: 4, resolution: Resolution::Coarse, set: default_set(Resolution::Coarse).into(), rate: None, mass: 1.0, seed: 0, extra: BTreeMap::new() }
     }
 }
 
@@ -65,6 +65,7 @@ impl Options {
     /// Parse `key=value&key=value`.
     pub fn parse(query: &str) -> Result<Options> {
         let mut o = Options::default();
+        let mut set_given = false;
         for item in query.split('&').filter(|s| !s.is_empty()) {
             let (k, v) = item.split_once('=').ok_or_else(|| LabError::Parse(format!("experiment option '{item}' is not key=value")))?;
             let num = |v: &str| v.parse::<f64>().map_err(|_| LabError::Invalid(format!("experiment option {k} = '{v}' is not a number")));
@@ -83,7 +84,10 @@ impl Options {
                         _ => return Err(LabError::Invalid(format!("resolution '{v}' is not coarse or thesis"))),
                     }
                 }
-                "set" => o.set = v.to_string(),
+                "set" => {
+                    o.set = v.to_string();
+                    set_given = true;
+                }
                 "rate" => {
                     let r = num(v)?;
                     if !(r >= 1.0 && r.is_finite()) {
@@ -103,6 +107,9 @@ impl Options {
                     o.extra.insert(k.to_string(), v.to_string());
                 }
             }
+        }
+        if !set_given {
+            o.set = default_set(o.resolution).to_string();
         }
         Ok(o)
     }
@@ -124,6 +131,15 @@ impl Options {
             }
         }
         Ok(())
+    }
+}
+
+/// The parameter set calibrated for a resolution: the default of `set`. A set fitted for one
+/// particle size is not valid for another (docs/calibration.md).
+pub fn default_set(resolution: Resolution) -> &'static str {
+    match resolution {
+        Resolution::Coarse => "calibrated-coarse",
+        Resolution::Thesis => "calibrated-thesis",
     }
 }
 

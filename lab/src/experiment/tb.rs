@@ -22,15 +22,14 @@ use crate::error::{LabError, Result};
 use crate::plant::internode_sample;
 use crate::scenario::{Meta, ScenarioFile, ShapeDef};
 
-/// Default loading-rate factor of TB: 300 mm/min × 200 = 1 m/s. Measured on the coarse
-/// IN-4 (reference set, seed 0; tool force sampled 200 times over the first 12 mm): the
-/// peak is 424 / 440 / 464 N at rate 100 / 200 / 400 (at 6.5–6.6 mm), so halving 200
-/// moves it by 3.6 % (lab/tests/quasi_static.rs, ignored by default for its cost) and
-/// halving 400 by ~7 %. The rate
-/// effect is inertial (the supports lag the tool), not contact damping: particle
-/// restitution 0.9 instead of 0.05 leaves the peak at rate 800 unchanged. Costly:
-/// ~75000 steps of 4846 spheres for IN-4 (~3 min on one core).
-pub const DEFAULT_RATE: f64 = 200.0;
+/// Default loading-rate factor of TB: 300 mm/min × 100 = 0.5 m/s. Quasi-static-ness depends
+/// on the set's stiffness (wave speed ∝ √E): on the coarse IN-4 with the reference set the
+/// peak was 424 / 440 / 464 N at rate 100 / 200 / 400 (halving 200 moved it 3.6 %), but the
+/// calibrated-coarse set is 3–8× softer, and there halving 200 moved the peak by 5.4 %
+/// (136.6 vs 129.6 N): hence 100 (lab/tests/quasi_static.rs checks 100 against 50). The
+/// rate effect is inertial (the supports lag the tool), not contact damping: particle
+/// restitution 0.9 instead of 0.05 leaves the peak at rate 800 unchanged.
+pub const DEFAULT_RATE: f64 = 100.0;
 
 /// Build the TB scenario.
 pub fn build(o: &Options) -> Result<ScenarioFile> {
