@@ -382,7 +382,7 @@ def write_set(factors, ec, ed, sens, history, command):
         lines.append("")
     for p in sorted(factors):
         lines.append(f"[fit.IN-{p}]")
-        lines.append("factors = { " + ", ".join(f"{g} = {math.exp(x):.4f}" for g, x in factors[p].items()) + " }")
+        lines.append("factors = { " + ", ".join(f"{g} = {math.exp(x):.6g}" for g, x in factors[p].items()) + " }")
         chosen = min(history[p][1:], key=lambda h: cost(h[1]))
         for it, (x, h) in enumerate(history[p]):
             res = ", ".join(f'"{e}.{q}" = {100 * (s / m - 1):+.1f}' for (e, q, u), (s, m) in sorted(h.items()))
