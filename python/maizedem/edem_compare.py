@@ -52,6 +52,20 @@ EDEM_RANGES = {
 }
 
 
+def write(out, rows, runs):
+    rows = sorted(rows, key=lambda r: (r["experiment"], r["quantity"]))
+    (out / "report.json").write_text(json.dumps({"rows": rows, "runs": runs}, indent=1))
+    lines = ["# Thesis resolution, IN-4, reference set: maizedem (TBBM) vs the thesis's EDEM (6.1)", "",
+             "| experiment | quantity | EDEM | ours | distance to the EDEM range | source |", "|---|---|---|---|---|---|"]
+    for r in rows:
+        edem = f"{r['edem_min']:.4g}" if r["edem_min"] == r["edem_max"] else f"{r['edem_min']:.4g}–{r['edem_max']:.4g}"
+        lines.append(f"| {r['experiment']} | {r['quantity']} [{r['unit']}] | {edem} | {r['ours']:.4g} | "
+                     f"{100 * r['rel_distance_to_range']:+.1f} % | {r['source']} |")
+    lines += ["", "| scenario | dt [s] | simulated time [s] | wall [s] |", "|---|---|---|---|"]
+    lines += [f"| `{r['spec']}` | {r['dt']:.3g} | {r['simulated_time']:.4g} | {r['seconds']} |" for r in runs]
+    (out / "report.md").write_text("\n".join(lines) + "\n")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", default=str(fmu.REPO / "out" / "edem"))
@@ -78,18 +92,8 @@ def main(argv=None):
                 dist = 0.0 if lo <= v <= hi else (v - hi) / hi if v > hi else (v - lo) / lo
                 rows.append({"experiment": e, "quantity": q, "unit": u, "edem_min": lo, "edem_max": hi, "ours": v,
                              "rel_distance_to_range": dist, "source": src})
-    rows.sort(key=lambda r: (r["experiment"], r["quantity"]))
-    (out / "report.json").write_text(json.dumps({"rows": rows, "runs": runs}, indent=1))
-    lines = ["# Thesis resolution, IN-4, reference set: maizedem (TBBM) vs the thesis's EDEM (6.1)", "",
-             "| experiment | quantity | EDEM | ours | distance to the EDEM range | source |", "|---|---|---|---|---|---|"]
-    for r in rows:
-        edem = f"{r['edem_min']:.4g}" if r["edem_min"] == r["edem_max"] else f"{r['edem_min']:.4g}–{r['edem_max']:.4g}"
-        lines.append(f"| {r['experiment']} | {r['quantity']} [{r['unit']}] | {edem} | {r['ours']:.4g} | "
-                     f"{100 * r['rel_distance_to_range']:+.1f} % | {r['source']} |")
-    lines += ["", "| scenario | dt [s] | simulated time [s] | wall [s] |", "|---|---|---|---|"]
-    lines += [f"| `{r['spec']}` | {r['dt']:.3g} | {r['simulated_time']:.4g} | {r['seconds']} |" for r in runs]
-    (out / "report.md").write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
+            write(out, rows, runs)  # after every run: a long job stopped early keeps what it has
+    print((out / "report.md").read_text())
     return 0
 
 
