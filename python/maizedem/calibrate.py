@@ -31,14 +31,15 @@ How (a chord / fixed-Jacobian Gauss–Newton on logarithms):
 EC: scipy.optimize.least_squares over the restitution of each sheet with real runs (both
 orientations share one value per sheet, so one residual of the two can stay).
 
-Every run is cached in out/calibration/runs.json (by scenario and overrides), so an
-interrupted calibration resumes. Nothing physical is computed here: every number comes from
+Every run is cached in out/calibration/runs.json (by scenario and overrides, for one FMU
+build), so an interrupted calibration resumes. Nothing physical is computed here: every number comes from
 an FMU run; this file only fits factors.
 """
 
 import argparse
 import concurrent.futures as cf
 import datetime
+import hashlib
 import json
 import math
 import pathlib
@@ -105,11 +106,19 @@ def spec(e, p, resolution):
 
 
 class Cache:
-    """Features of every run, by (scenario, overrides); saved after each run."""
+    """Features of every run, by (scenario, overrides); saved after each run. Tied to one
+    FMU build (`tag` = SHA-256 of the .fmu): a scenario name means another run once the
+    engine or an experiment's defaults change, so a cache of another build is set aside."""
 
-    def __init__(self, path):
-        self.path = path
-        self.data = json.loads(path.read_text()) if path.exists() else {}
+    def __init__(self, path, tag):
+        self.path, self.tag = path, tag
+        saved = json.loads(path.read_text()) if path.exists() else {}
+        if saved and saved.get("fmu_sha256") != tag:
+            old = path.with_suffix(".other-build.json")
+            path.rename(old)
+            print(f"cache {path} was made by another FMU build: moved to {old}, starting afresh", flush=True)
+            saved = {}
+        self.data = saved.get("runs", {})
 
     def key(self, s, o):
         return f"{s}|{o}"
@@ -119,7 +128,7 @@ class Cache:
 
     def put(self, s, o, value):
         self.data[self.key(s, o)] = value
-        self.path.write_text(json.dumps(self.data, indent=0))
+        self.path.write_text(json.dumps({"fmu_sha256": self.tag, "runs": self.data}, indent=0))
 
 
 def run_features(fmu_path, s, o):
@@ -409,8 +418,8 @@ def main(argv=None):
     command = "python -m maizedem.calibrate" + "".join(f" {a}" for a in shown)
     cache_path = pathlib.Path(args.cache)
     cache_path.parent.mkdir(parents=True, exist_ok=True)
-    cache = Cache(cache_path)
     path = pathlib.Path(args.fmu) if args.fmu else fmu.build()
+    cache = Cache(cache_path, hashlib.sha256(path.read_bytes()).hexdigest())
     internodes = list(range(1, 11))
 
     print("1. baseline (reference set)", flush=True)
