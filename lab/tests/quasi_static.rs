@@ -5,7 +5,7 @@
 //!
 //! Both run on the default set of the coarse resolution (calibrated-coarse, the one the main
 //! job uses): a softer set has slower waves, so the rate that is quasi-static depends on it.
-//! SC: rate 400 vs 200 (~1340 spheres, the two runs side by side, ~30 s). TB: rate 100 vs
+//! SC: rate 200 vs 100 (~1340 spheres, the two runs side by side, ~40 s). TB: rate 100 vs
 //! 50 on 4846 spheres for the first 40 % of the stroke (12 of 30 mm: the peak is at ~10 mm
 //! with this set; the measured DoP is 6.2–8.5 mm), ~2–4 min of CPU; `MAIZEDEM_QS_FULL=1`
 //! runs the whole stroke.

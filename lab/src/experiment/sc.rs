@@ -25,13 +25,13 @@ use crate::error::Result;
 use crate::plant::{internode_sample, ParameterSet, PlantData, StalkSegment};
 use crate::scenario::{GeometryDef, Meta, Numerics, OutputDef, ScenarioFile, ShapeDef};
 
-/// Default loading-rate factor of SC: 300 mm/min × 400 = 2 m/s. Measured on the coarse
-/// IN-4 (reference set, seed 0): the work to κ = 0.75 from the 2 N preload is 34.86 /
-/// 35.64 / 35.58 / 39.92 / 41.45 J at rate 100 / 200 / 400 / 800 / 1600, so halving 400
-/// moves it by 0.2 % and halving 800 by 12 % (lab/tests/quasi_static.rs, with the final
-/// run length: 35.72 J at 400 vs 36.50 J at 200, 2.1 %). A run takes ~17600 steps (~13 s
-/// on one core).
-pub const DEFAULT_RATE: f64 = 400.0;
+/// Default loading-rate factor of SC: 300 mm/min × 200 = 1 m/s. With the reference set on
+/// the coarse IN-4 (seed 0) the work to κ = 0.75 from the 2 N preload was 34.86 / 35.64 /
+/// 35.58 / 39.92 / 41.45 J at rate 100 / 200 / 400 / 800 / 1600 (halving 400 moved it
+/// 0.2 %), but the calibrated-coarse set is softer (slower waves): there halving 400 moved
+/// it 5.06 % (5.727 vs 5.451 J), hence 200 (lab/tests/quasi_static.rs checks 200 against
+/// 100). A run takes ~35000 steps (~15 s on one core).
+pub const DEFAULT_RATE: f64 = 200.0;
 
 /// Fraction of the stability limit used for the time step of SC, LC and TB. The
 /// thesis's 0.1 (5.3.1) is a factor on a single-spring estimate √(m_min/k_max); our limit
