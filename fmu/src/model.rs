@@ -598,8 +598,8 @@ impl Model for MaizeLab {
                 self.vtk.steps += 1;
                 // Nothing below runs (nor allocates) with vtk_path empty.
                 let every = self.vtk.every as u64;
-                let k = self.vtk.steps / every;
-                if !self.vtk.path.is_empty() && k * every == self.vtk.steps {
+                if !self.vtk.path.is_empty() && self.vtk.steps % every == 0 {
+                    let k = self.vtk.steps / every;
                     if let Err(f) = write_vtk_frame(&b.run, &self.vtk.path, k) {
                         let reached = t + (b.run.time() - t0);
                         return Err(StepFailure {

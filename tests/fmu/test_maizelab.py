@@ -14,13 +14,12 @@ from ctypes import CDLL, c_double, c_int, c_void_p
 
 import pytest
 from fmpy import simulate_fmu
-from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import fmi2DoStepStatus, fmi2LastSuccessfulTime
 from fmpy.validation import validate_fmu
 
 SCENARIOS = pathlib.Path(__file__).resolve().parent / "scenarios"
 
-OK, WARNING, DISCARD, ERROR, FATAL = 0, 1, 2, 3, 4
+from fmi_status import DISCARD, ERROR, FATAL, OK, WARNING, status_of  # noqa: E402,F401
 
 VERIFICATION = [
     "cantilever",
@@ -57,14 +56,6 @@ def init(inst, vr, scenario=None, **params):
             inst.setReal([vr[k]], [v])
     inst.enterInitializationMode()
     inst.exitInitializationMode()
-
-
-def status_of(fn, *args):
-    try:
-        fn(*args)
-        return OK
-    except FMICallException as e:
-        return e.status
 
 
 def outputs(md):

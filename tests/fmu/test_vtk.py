@@ -9,17 +9,8 @@ Run: .venv/bin/python -m pytest tests/fmu   (builds the FMU first; see conftest.
 import math
 
 from fmpy import simulate_fmu
-from fmpy.fmi1 import FMICallException
 
-OK, ERROR = 0, 3
-
-
-def status_of(fn, *args):
-    try:
-        fn(*args)
-        return OK
-    except FMICallException as e:
-        return e.status
+from fmi_status import ERROR, status_of  # noqa: E402
 
 
 def read_vtk(path):
