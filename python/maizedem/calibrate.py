@@ -1,25 +1,32 @@
 """Calibration of the default (coarse) resolution against the thesis's measurements, with
 scipy, through the MaizeLab FMU (fmpy). Writes data/parameters/calibrated-coarse.toml.
 
-    python -m maizedem.calibrate [--iterations 2] [--jobs 2] [--baseline REPORT.json]
+    python -m maizedem.calibrate [--iterations 2] [--jobs 2] [--start SET.toml]
 
 Why a calibration: the reference set (Tables 5.4, 5.5) was calibrated by the thesis for its
 own particles (IN-4 skin d_p 1.4 mm). The coarse skin ring is thicker (20 spheres, 2.5 mm at
 IN-4), so its ring bending stiffness (∝ E t³) and its crushed-layer thickness differ and the
 reference set gives 3–10× the measured forces at the default resolution.
 
-What is fitted, per internode p: four factors k on the reference values (E_B and the
-strengths of a bond class scaled together, so the failure strain of the thesis stays):
+What is fitted, per internode p: factors k on the reference values (E_B and the strengths of
+a bond class scaled together, so the failure strain of the thesis stays, except where said):
   skin_transversal  — E_B, S_T, S_S of the P41–P42 bonds (ring bending: SC, LC)
   skin_longitudinal — E_B, S_T, S_S of the P41–P41/P42–P42 bonds (TB)
+  skin_longitudinal_stiffness — E_B alone of those bonds (moves their failure strain: TB
+                      peak vs its displacement and the work)
   core              — E_B, S_T of core and skin–core bonds, E_P of core particles (Section A)
   skin_particles    — E_P of the skin particles (Hertz contacts of the crushed skin)
-and, plant-wide, the ear–sheet restitution per sheet (EC).
+and, plant-wide, the ear–sheet restitution per sheet (EC). Metrics: SC F(κ = 0.75) and work,
+LC F_max, F_constant and work, TB F_max, F_ultimate, DoP (Eq. 4.20) and work, DC work.
+
+`--start SET.toml` starts from a fitted set (its factors are the first point, the
+sensitivities are taken there, its EC and ED results are kept) instead of the reference
+set; the commands that made the start set are stored as `previous_commands`.
 
 How (a chord / fixed-Jacobian Gauss–Newton on logarithms):
  1. baseline: SC, LC, TB (every internode) and DC (IN-1, IN-10, the measured ones) with the
-    reference set (or the metrics of a validation report, `--baseline`);
- 2. sensitivities d ln(metric) / d ln(k) from one run per group with k = 0.5, on IN-4 for
+    reference set (or the `--start` set);
+ 2. sensitivities d ln(metric) / d ln(k) from one run per group with k halved, on IN-4 for
     Section A and IN-8 for Section B (the homogeneity check Σ_j S_j ≈ 1 is printed: scaling
     every modulus and strength together scales every force and work);
  3. per internode, scipy.optimize.least_squares on r = ln(model) − ln(measured) with the
@@ -45,6 +52,7 @@ import math
 import pathlib
 import sys
 import time
+import tomllib
 
 import numpy as np
 from scipy.optimize import least_squares, root_scalar
@@ -54,8 +62,8 @@ from . import fmu, measured, validate
 REF = measured.load("parameters/reference.toml")
 SECTION_A = range(1, 6)
 SENSITIVITY_INTERNODE = {"A": 4, "B": 8}
-GROUPS = {"A": ["skin_transversal", "skin_longitudinal", "core", "skin_particles"],
-          "B": ["skin_transversal", "skin_longitudinal", "skin_particles"]}
+GROUPS = {"A": ["skin_transversal", "skin_longitudinal", "skin_longitudinal_stiffness", "core", "skin_particles"],
+          "B": ["skin_transversal", "skin_longitudinal", "skin_longitudinal_stiffness", "skin_particles"]}
 EXPERIMENTS = ("SC", "LC", "TB", "DC")
 DC_INTERNODES = (1, 10)  # the only measured DC works (4.2.5)
 PERTURBATION = 0.5
@@ -78,14 +86,19 @@ def entries(p, factors):
     out = {}
 
     def bond(cls, fields, k):
+        # groups compose by multiplication (skin_longitudinal and its _stiffness share E_B)
         for f in fields:
             v = bond_ref(cls)[f]
             if isinstance(v, (int, float)):
-                out[f"bond_class.{cls}.IN-{p}.{f}"] = k * v
+                name = f"bond_class.{cls}.IN-{p}.{f}"
+                out[name] = k * out.get(name, v)
 
     for g, k in factors.items():
         if g in ("skin_transversal", "skin_longitudinal"):
             bond(g, ("youngs_modulus", "tensile_strength", "shear_strength"), k)
+        elif g == "skin_longitudinal_stiffness":
+            # E_B alone: moves the failure strain, so the displacement of the TB peak (Eq. 4.20)
+            bond("skin_longitudinal", ("youngs_modulus",), k)
         elif g == "core":
             for cls in ("core", "skin_core"):
                 bond(cls, ("youngs_modulus", "tensile_strength"), k)
@@ -198,14 +211,26 @@ def measured_point(p, sim):
     return out
 
 
-def sensitivities(cache, resolution):
+def perturbed(center, g):
+    """The factors `center` ({group: k}) with group g's factor times PERTURBATION."""
+    return dict(center, **{g: center.get(g, 1.0) * PERTURBATION})
+
+
+def sensitivity_runs(centers, resolution):
+    """The runs behind the sensitivities: at each section's internode, its centre point
+    (`centers[section]`, {group: k}; {} = the reference set) and one run per group."""
+    return [r for sec, p in SENSITIVITY_INTERNODE.items() for f in [centers[sec]] + [perturbed(centers[sec], g) for g in GROUPS[sec]]
+            for r in point_runs(p, f, resolution, True)]
+
+
+def sensitivities(cache, resolution, centers):
     """{section: {(e, q, u): {group: S}}} from the perturbed runs at the section's internode."""
     sens = {}
     for sec, p in SENSITIVITY_INTERNODE.items():
-        base = collect(cache, point_runs(p, {}, resolution, True))
+        base = collect(cache, point_runs(p, centers[sec], resolution, True))
         sens[sec] = {}
         for g in GROUPS[sec]:
-            pert = collect(cache, point_runs(p, {g: PERTURBATION}, resolution, True))
+            pert = collect(cache, point_runs(p, perturbed(centers[sec], g), resolution, True))
             for key, v0 in base.items():
                 v1 = pert.get(key, float("nan"))
                 if v0 > 0 and v1 > 0:
@@ -313,6 +338,29 @@ def fit_ed(fmu_path, cache, ec):
     return {"tensile_strength": s_best, "force": f_best, "log_residual": math.log(f_best / target), "runs": runs}
 
 
+def previous_fit(path):
+    """A fitted set to start from (`--start`): ln k per internode for GROUPS (0 for a group it
+    did not fit), its EC restitutions and its ED result, so neither is fitted again."""
+    with open(path, "rb") as f:
+        t = tomllib.load(f)
+    x = {}
+    for p in range(1, 11):
+        k = t["fit"][f"IN-{p}"]["factors"]
+        x[p] = [math.log(k.get(g, 1.0)) for g in GROUPS[section(p)]]
+    ec = {sheet: {"restitution": t["interaction"][key]["restitution"]}
+          for sheet, key in (("steel", "ear_steel"), ("polyethylene", "ear_polyethylene")) if key in t["interaction"]}
+    sh = t["bond_class"]["shank_ear"]
+    if "fit_note" in sh:  # kept Table 5.5: carry the scan over
+        runs = json.loads(sh["fit_note"].split("= ", 1)[1].split("]]", 1)[0] + "]]")
+        ed = {"tensile_strength": sh["tensile_strength"], "kept_reference": True, "runs": runs}
+    elif "tensile_strength_fitted" in sh:
+        raise SystemExit(f"{path}: a fitted shank–ear strength cannot be carried over yet; calibrate without --start")
+    else:
+        ed = None
+    chain = t["fit"].get("previous_commands", []) + [t["fit"]["command"]]
+    return x, ec, ed, chain
+
+
 def fmt(v):
     if isinstance(v, str):
         return json.dumps(v, ensure_ascii=False)
@@ -323,7 +371,7 @@ def fmt(v):
     return str(v)
 
 
-def write_set(factors, ec, ed, sens, history, command):
+def write_set(factors, ec, ed, sens, history, command, best, first_tag="reference", chain=()):
     """calibrated-coarse.toml: the reference set with per-internode values and the fit."""
     ref_text = (measured.DATA / "parameters" / "reference.toml").read_text()
     _, _, body = ref_text.partition("\nschema_version = 1\n")
@@ -368,20 +416,26 @@ def write_set(factors, ec, ed, sens, history, command):
         if "core" in k:
             lines.append(f"core_particle_youngs_modulus = {k['core'] * REF['material']['stalk_core']['youngs_modulus']:.6g}")
         lines.append("")
+        values = entries(p, k)  # the same rule as the fitting runs
         for cls, g in (("skin_longitudinal", "skin_longitudinal"), ("skin_transversal", "skin_transversal"),
                        ("core", "core"), ("skin_core", "core")):
             if g not in k:
                 continue
             r = bond_ref(cls)
             lines.append(f"[internode.IN-{p}.{cls}]")
-            lines.append(f'source = "reference [bond_class.{cls}] with E_B and strengths x {k[g]:.4f} (group {g})"')
+            extra = (f", E_B also x {k['skin_longitudinal_stiffness']:.4f} (group skin_longitudinal_stiffness)"
+                     if cls == "skin_longitudinal" and "skin_longitudinal_stiffness" in k else "")
+            lines.append(f'source = "reference [bond_class.{cls}] with E_B and strengths x {k[g]:.4f} (group {g}){extra}"')
             for f in ("youngs_modulus", "tensile_strength", "shear_strength", "compressive_strength"):
-                v = r[f]
-                lines.append(f"{f} = {fmt(k[g] * v if isinstance(v, (int, float)) else v)}")
+                lines.append(f"{f} = {fmt(values.get(f'bond_class.{cls}.IN-{p}.{f}', r[f]))}")
             for f in ("poisson_ratio", "strength_cov", "radius_multiplier"):
                 lines.append(f"{f} = {fmt(r[f])}")
             lines.append("")
-    lines += ["[fit]", f"command = {fmt(command)}", 'method = "chord Gauss-Newton on ln(metric): sensitivities from k = 0.5 runs, scipy.optimize.least_squares per internode"',
+    lines += ["[fit]", f"command = {fmt(command)}"]
+    if chain:  # a warm start: the commands that made the start set, oldest first
+        lines += [f"previous_commands = {fmt(list(chain))}",
+                  'previous_note = "run each command in turn on the set the one before wrote (git history of this file); factors_start per internode is the point this fit started from"']
+    lines += ['method = "chord Gauss-Newton on ln(metric): sensitivities from k = 0.5 runs, scipy.optimize.least_squares per internode"',
               f"perturbation = {PERTURBATION}", f"pull_towards_reference = {PULL}",
               f"bounds_k = [{math.exp(BOUNDS[0]):.3g}, {math.exp(BOUNDS[1]):.3g}]",
               "sensitivity_internodes = " + fmt([f"{sec}: IN-{p}" for sec, p in SENSITIVITY_INTERNODE.items()]), ""]
@@ -393,10 +447,11 @@ def write_set(factors, ec, ed, sens, history, command):
     for p in sorted(factors):
         lines.append(f"[fit.IN-{p}]")
         lines.append("factors = { " + ", ".join(f"{g} = {math.exp(x):.6g}" for g, x in factors[p].items()) + " }")
-        chosen = min(history[p][1:], key=lambda h: cost(h[1]))
+        if first_tag == "start":  # the point the fit started from (the previous set), to reproduce it
+            lines.append("factors_start = { " + ", ".join(f"{g} = {math.exp(x):.6g}" for g, x in zip(GROUPS[section(p)], history[p][0][0])) + " }")
         for it, (x, h) in enumerate(history[p]):
             res = ", ".join(f'"{e}.{q}" = {100 * (s / m - 1):+.1f}' for (e, q, u), (s, m) in sorted(h.items()))
-            tag = "reference" if it == 0 else f"iteration_{it - 1}" + ("_stored" if h is chosen[1] else "")
+            tag = (first_tag if it == 0 else f"iteration_{it - 1}") + ("_stored" if h is best[p][1] else "")
             lines.append(f"residuals_pct_{tag} = {{ {res} }}")
         lines.append("")
     OUT_TOML.write_text("\n".join(lines) + "\n")
@@ -410,6 +465,8 @@ def main(argv=None):
     ap.add_argument("--iterations", type=int, default=2, help="realised fit iterations after the first linearisation")
     ap.add_argument("--resolution", default="coarse")
     ap.add_argument("--cache", default=str(fmu.REPO / "out" / "calibration" / "runs.json"))
+    ap.add_argument("--start", default=None, help="a fitted set (TOML) to start from instead of the reference set; "
+                    "its EC and ED results are kept")
     args = ap.parse_args(argv)
     shown = [a for a in (argv if argv is not None else sys.argv[1:])]
     for opt in ("--fmu", "--cache"):  # machine-local paths: not part of the reproducing command
@@ -422,29 +479,36 @@ def main(argv=None):
     path = pathlib.Path(args.fmu) if args.fmu else fmu.build()
     cache = Cache(cache_path, hashlib.sha256(path.read_bytes()).hexdigest())
     internodes = list(range(1, 11))
+    if args.start:
+        x_start, ec, ed, chain = previous_fit(args.start)
+    else:
+        x_start, chain = {p: [0.0] * len(GROUPS[section(p)]) for p in internodes}, []
 
-    print("1. baseline (reference set)", flush=True)
-    run_all(path, args.jobs, cache, [r for p in internodes for r in point_runs(p, {}, args.resolution)])
+    def as_factors(p, x):
+        return {g: math.exp(v) for g, v in zip(GROUPS[section(p)], x)} if any(x) else {}
+
+    def realise(p, x):
+        return point_runs(p, as_factors(p, x), args.resolution)
+
+    print(f"1. baseline ({'the start set ' + args.start if args.start else 'reference set'})", flush=True)
+    run_all(path, args.jobs, cache, [r for p in internodes for r in realise(p, x_start[p])])
     print("2. sensitivities", flush=True)
-    sens_runs = [r for sec, p in SENSITIVITY_INTERNODE.items() for f in [{}] + [{g: PERTURBATION} for g in GROUPS[sec]]
-                 for r in point_runs(p, f, args.resolution, True)]
-    run_all(path, args.jobs, cache, sens_runs)
-    sens = sensitivities(cache, args.resolution)
+    centers = {sec: as_factors(p, x_start[p]) for sec, p in SENSITIVITY_INTERNODE.items()}
+    run_all(path, args.jobs, cache, sensitivity_runs(centers, args.resolution))
+    sens = sensitivities(cache, args.resolution, centers)
     for sec, table in sens.items():
         for key, row in sorted(table.items()):
             print(f"  {sec} {key[0]} {key[1]}: " + ", ".join(f"{g} {v:+.3f}" for g, v in row.items()) + f"  (sum {sum(row.values()):.3f})")
-    print("3. EC restitution", flush=True)
-    ec = fit_ec(path, args.jobs, cache)
-    print("3b. ED shank-ear tensile strength", flush=True)
-    ed = fit_ed(path, cache, ec)
+    if args.start:
+        print("3. EC restitution and ED strength: carried over from the start set", flush=True)
+    else:
+        print("3. EC restitution", flush=True)
+        ec = fit_ec(path, args.jobs, cache)
+        print("3b. ED shank-ear tensile strength", flush=True)
+        ed = fit_ed(path, cache, ec)
 
-    def realise(p, x):
-        factors = {g: math.exp(v) for g, v in zip(GROUPS[section(p)], x)} if any(x) else {}
-        return point_runs(p, factors, args.resolution)
-
-    # history[p] = [(x, {key: (simulated, measured)})], the first at the reference set
-    history = {p: [([0.0] * len(GROUPS[section(p)]), measured_point(p, collect(cache, realise(p, [0.0] * len(GROUPS[section(p)])))))]
-               for p in internodes}
+    # history[p] = [(x, {key: (simulated, measured)})], the first at the start (reference) set
+    history = {p: [(x_start[p], measured_point(p, collect(cache, realise(p, x_start[p]))))] for p in internodes}
     local = {p: sens[section(p)] for p in internodes}  # per internode, Broyden-updated
     for it in range(args.iterations + 1):
         print(f"4.{it} fit and realise", flush=True)
@@ -456,10 +520,12 @@ def main(argv=None):
         errs = [abs(s / m - 1) for p in internodes for (s, m) in history[p][-1][1].values()]
         print(f"  iteration {it}: {len(errs)} metrics, {sum(e <= 0.15 for e in errs)} within 15 %, "
               f"{sum(e <= 0.30 for e in errs)} within 30 %", flush=True)
-    # The stored point of each internode: the realised iterate with the least squared log error.
-    best = {p: min(history[p][1:], key=lambda h: cost(h[1])) for p in internodes}
+    # The stored point of each internode: the realised iterate with the least squared log error
+    # (a start set is itself a candidate; the reference set is not).
+    first = 0 if args.start else 1
+    best = {p: min(history[p][first:], key=lambda h: cost(h[1])) for p in internodes}
     factors = {p: dict(zip(GROUPS[section(p)], best[p][0])) for p in internodes}
-    write_set(factors, ec, ed, sens, history, command)
+    write_set(factors, ec, ed, sens, history, command, best, "start" if args.start else "reference", chain)
     return 0
 
 

@@ -32,10 +32,8 @@ def extract(exp, run):
     if exp == "SC":
         rows.append(("F_kappa_0.75", "N", feats.get(("F_kappa_0.75", "N"))))
     elif exp == "TB":
-        s0, m = validate.after_preload(s, f, validate.PRELOAD["TB"])
-        k = int(np.argmax(np.where(m, f, -np.inf)))
-        rows += [("F_peak", "N", float(f[k])), ("DoP", "mm", float(s0[k] * 1e3))]
-        if s0[-1] >= 0.99 * validate.STROKE_TB_M:
+        rows += [("F_peak", "N", feats.get(("F_max", "N"))), ("DoP", "mm", feats.get(("DoP", "mm")))]
+        if s[-1] - s[np.argmax(f >= validate.PRELOAD["TB"])] >= 0.99 * validate.STROKE_TB_M:
             rows.append(("F_ultimate", "N", feats.get(("F_ultimate", "N"))))
     elif exp == "DC":
         rows += [("F_peak", "N", float(f.max())), ("work", "J", feats.get(("work", "J")))]

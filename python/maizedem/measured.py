@@ -75,6 +75,8 @@ def metrics_table():
         ("TB", "F_max", "N"): per_internode("TB", "F_max_vs_p", {1: ("means", "F_m_p1_N"), 10: ("means", "F_m_p10_N")}),
         ("TB", "F_ultimate", "N"): per_internode("TB", "F_ultimate_vs_p", {1: ("means", "F_u_p1_N"), 10: ("means", "F_u_p10_N")}),
         ("TB", "work", "J"): per_internode("TB", "work_vs_d", {1: ("means", "W_p1_J"), 10: ("means", "W_p10_J")}),
+        # no quoted means: Eq. 4.20 everywhere (7.82 mm at p = 1 … 4.08 mm at p = 10)
+        ("TB", "DoP", "mm"): per_internode("TB", "DoP_vs_p", None),
     }
     dc = MEAS["DC"]
     t[("DC", "work", "J")] = {1: (dc["W_p1_J"], "DC mean p=1 (4.2.5)"), 10: (dc["W_p10_J"], "DC mean p=10 (4.2.5)")}

@@ -90,6 +90,10 @@ def value_at(s, f, x):
 
 
 def work_to(s, f, x):
+    """Work from the start of `s` to displacement x; NaN if the run ends before x (a
+    truncated integral would pass for a low work)."""
+    if s[-1] < x:
+        return float("nan")
     m = s <= x
     return float(np.trapezoid(f[m], s[m])) if m.sum() > 1 else float("nan")
 
@@ -113,7 +117,9 @@ def features(exp, p, run):
         s0, m = after_preload(s, f, PRELOAD["TB"])
         if s0 is not None:
             ss, ff = s0[m], f[m]
-            out[("F_max", "N")] = float(ff.max())
+            k = int(np.argmax(ff))
+            out[("F_max", "N")] = float(ff[k])
+            out[("DoP", "mm")] = float(ss[k] * 1e3)  # displacement of the peak (Eq. 4.20), after the preload
             tail = ss >= 0.8 * min(STROKE_TB_M, ss[-1])
             out[("F_ultimate", "N")] = float(ff[tail].mean())
             out[("work", "J")] = work_to(ss, ff, STROKE_TB_M)

@@ -5,6 +5,7 @@ import json
 import math
 import pathlib
 import sys
+import tomllib
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO / "python"))
@@ -42,24 +43,74 @@ def test_calibration_step_recovers_known_factors():
     # make it equal to the "measurement" (the weak pull towards k = 1 moves them a little).
     sec = "A"
     groups = calibrate.GROUPS[sec]
-    truth = [math.log(0.2), math.log(0.6), math.log(1.5), math.log(0.4)]
-    S = {("SC", "F", "N"): [0.6, 0.05, 0.2, 0.15], ("SC", "W", "J"): [0.5, 0.1, 0.3, 0.1],
-         ("LC", "F", "N"): [0.4, 0.1, 0.1, 0.4], ("TB", "F", "N"): [0.1, 0.8, 0.05, 0.05],
-         ("TB", "W", "J"): [0.2, 0.6, 0.1, 0.1], ("LC", "W", "J"): [0.3, 0.2, 0.4, 0.1]}
+    # columns: skin_transversal, skin_longitudinal, skin_longitudinal_stiffness, core, skin_particles
+    truth = [math.log(0.2), math.log(0.6), math.log(1.8), math.log(1.5), math.log(0.4)]
+    S = {("SC", "F", "N"): [0.6, 0.05, 0.0, 0.2, 0.15], ("SC", "W", "J"): [0.5, 0.1, 0.05, 0.3, 0.1],
+         ("LC", "F", "N"): [0.4, 0.1, 0.0, 0.1, 0.4], ("TB", "F", "N"): [0.1, 0.8, 0.1, 0.05, 0.05],
+         ("TB", "W", "J"): [0.2, 0.6, 0.3, 0.1, 0.1], ("LC", "W", "J"): [0.3, 0.2, 0.0, 0.4, 0.1],
+         ("TB", "DoP", "mm"): [0.0, 0.1, -0.9, 0.0, 0.0]}
+    assert len(groups) == 5
     sens = {sec: {k: dict(zip(groups, row)) for k, row in S.items()}}
     point = {k: (100.0, 100.0 * math.exp(sum(s * x for s, x in zip(row, truth)))) for k, row in S.items()}
-    x = calibrate.fit_internode(4, point, [0.0] * 4, sens[sec], step=5.0)
+    x = calibrate.fit_internode(4, point, [0.0] * 5, sens[sec], step=5.0)
     for got, want in zip(x, truth):
         assert abs(got - want) < 0.05, (x, truth)
     # the trust region: no ln k moves by more than the step
-    x1 = calibrate.fit_internode(4, point, [0.0] * 4, sens[sec], step=0.5)
+    x1 = calibrate.fit_internode(4, point, [0.0] * 5, sens[sec], step=0.5)
     assert max(abs(v) for v in x1) <= 0.5 + 1e-9 and min(x1) < -0.49
     # Broyden: after the update the sensitivities reproduce the realised step exactly
-    old = ([0.0] * 4, {k: (100.0, 1.0) for k in S})
-    dx = [0.3, -0.2, 0.1, 0.4]
+    old = ([0.0] * 5, {k: (100.0, 1.0) for k in S})
+    dx = [0.3, -0.2, 0.25, 0.1, 0.4]
     new = (dx, {k: (100.0 * math.exp(sum(s * d for s, d in zip(row, dx)) + 0.05), 1.0) for k, row in S.items()})
     upd = calibrate.broyden(sens[sec], 4, old, new)
     for k in S:
         got = sum(upd[k][g] * d for g, d in zip(groups, dx))
         want = math.log(new[1][k][0] / old[1][k][0])
         assert abs(got - want) < 1e-12, (k, got, want)
+
+
+def test_factor_groups_compose_into_one_override_per_parameter():
+    # the longitudinal skin's E_B carries both its group factor and the stiffness-only one;
+    # its strengths only the first (so the failure strain moves with the stiffness factor)
+    ref = calibrate.bond_ref("skin_longitudinal")
+    e = calibrate.entries(4, {"skin_longitudinal": 0.5, "skin_longitudinal_stiffness": 3.0})
+    assert math.isclose(e["bond_class.skin_longitudinal.IN-4.youngs_modulus"], 1.5 * ref["youngs_modulus"], rel_tol=1e-12)
+    assert math.isclose(e["bond_class.skin_longitudinal.IN-4.tensile_strength"], 0.5 * ref["tensile_strength"], rel_tol=1e-12)
+    assert math.isclose(e["bond_class.skin_longitudinal.IN-4.shear_strength"], 0.5 * ref["shear_strength"], rel_tol=1e-12)
+    # the order of the groups does not matter
+    e2 = calibrate.entries(4, {"skin_longitudinal_stiffness": 3.0, "skin_longitudinal": 0.5})
+    assert e == e2
+
+
+def test_start_set_carries_its_factors_ec_and_ed():
+    x, ec, ed, chain = calibrate.previous_fit(calibrate.OUT_TOML)
+    shipped = tomllib.loads(calibrate.OUT_TOML.read_text())
+    for p in range(1, 11):
+        k = shipped["fit"][f"IN-{p}"]["factors"]
+        groups = calibrate.GROUPS[calibrate.section(p)]
+        assert len(x[p]) == len(groups)
+        for g, v in zip(groups, x[p]):
+            assert math.isclose(math.exp(v), k.get(g, 1.0), rel_tol=1e-9), (p, g)
+    assert ec["steel"]["restitution"] == shipped["interaction"]["ear_steel"]["restitution"]
+    if ed is not None and ed.get("kept_reference"):
+        assert ed["tensile_strength"] == shipped["bond_class"]["shank_ear"]["tensile_strength"]
+        assert all(len(r) == 2 for r in ed["runs"]) and len(ed["runs"]) >= 2
+    assert chain[-1] == shipped["fit"]["command"] and all(c.startswith("python -m maizedem.calibrate") for c in chain)
+
+
+def test_tb_features_of_a_known_curve():
+    # piecewise-linear TB curve: 1 mm of free travel, a ramp to 150 N at 6 mm after contact,
+    # a linear drop to 90 N at 16 mm, then flat to the end of the 30 mm stroke
+    import numpy as np
+    s = np.linspace(0.0, 0.032, 3201)
+    x = s - 0.001
+    f = np.interp(x, [-1.0, 0.0, 0.006, 0.016, 1.0], [0.0, 0.0, 150.0, 90.0, 90.0])
+    feats = validate.features("TB", 4, {"curves": {"tool_displacement": s, "tool_force": f}, "spec": "TB?internode=4"})
+    x_pre = 0.006 * validate.PRELOAD["TB"] / 150.0  # where the preload is reached
+    assert abs(feats[("F_max", "N")] - 150.0) < 1e-9
+    assert abs(feats[("DoP", "mm")] - (6.0 - 1e3 * x_pre)) < 0.011  # sample spacing 0.01 mm
+    assert abs(feats[("F_ultimate", "N")] - 90.0) < 1e-9
+    # work over the 30 mm after the preload point: trapezoids of the three pieces
+    end = x_pre + validate.STROKE_TB_M
+    exact = (150.0 * 0.006 / 2 - validate.PRELOAD["TB"] * x_pre / 2) + (150.0 + 90.0) / 2 * 0.010 + 90.0 * (end - 0.016)
+    assert abs(feats[("work", "J")] - exact) / exact < 2e-3

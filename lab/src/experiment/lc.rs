@@ -3,7 +3,7 @@
 //! at mid-internode by a steel edge plunger whose edge line is along y (perpendicular to
 //! the stalk axis, data/apparatus.toml `edge_orientation`), moving down (−z) at
 //! 300 mm/min × `rate` from just above the sample until κ = s / d_IN = 0.75 (Eq. 3.13)
-//! counted from the preload (the run covers the gap plus 0.77 d_IN).
+//! counted from the preload (the run covers the gap plus 0.83 d_IN).
 //!
 //! The plunger (option `edge`):
 //! * `wedge` (default): the rounded edge, a cylinder of the edge radius (1 mm, assumed in
@@ -17,23 +17,39 @@
 //! Probes: `quasi_static_index`, `peak_force` (running maximum of the tool force; F_m of
 //! Eq. 4.14 is the force at κ = 0.75), `bottom_plate_force` (negative = down).
 
-use super::sc::{body, cylinder_touch, extent, standard_probes, Common, END_MARGIN, START_GAP};
+use super::sc::{body, cylinder_touch, extent, standard_probes, Common, START_GAP};
 use super::{number, Options};
 use crate::error::Result;
-use crate::plant::internode_sample;
+use crate::plant::{internode_sample, PlantData, Section};
 use crate::scenario::{Meta, ScenarioFile, ShapeDef};
 
-/// Default loading-rate factor of LC: 300 mm/min × 400 = 2 m/s, as SC (an indentation,
-/// quasi-static at 400 like SC; not in the quasi-static test for cost). Measured on the
-/// coarse IN-4 (reference set, seed 0): rate 400 vs 200 gives 2174 vs 2250 N at κ = 0.75
-/// (3.4 %) and 10.67 vs 10.30 J to κ = 0.75 (3.6 %). IN-4 takes ~17900 steps (~40 s).
+/// Default loading-rate factor of LC in Section A: 300 mm/min × 400 = 2 m/s, as SC (an
+/// indentation; not in the quasi-static test for cost). Measured on the coarse IN-4 with
+/// calibrated-coarse (seed 0): rate 400 vs 200 moves the work to κ = 0.75 by 3.6 %
+/// (2.281 vs 2.199 J) and F_constant by 4.7 % (167.6 vs 159.8 N).
 pub const DEFAULT_RATE: f64 = 400.0;
+
+/// Default loading-rate factor of LC in Section B (hollow rings): 25. Under the edge the
+/// hollow ring collapses with large particle–particle sliding and contact damping
+/// (e_P-P = 0.05 is strongly viscous), so its force falls with the speed far more slowly
+/// than Section A's: F_constant of IN-6 (calibrated-coarse) at rates 400/200/100/50/25 is
+/// 92.4/72.0/63.8/57.6/53.4 N, of IN-10 19.0/15.5/13.2/12.0/11.0 N; the work changes less
+/// (IN-6: 1.000/0.907/0.853/0.814/0.795 J). 25 vs 12.5: IN-6 F_constant 53.4 vs 52.4 N (1.9 %),
+/// work 0.795 vs 0.788 J (0.9 %); IN-8 28.5 vs 28.3 N (0.5 %), 0.346 vs 0.344 J (0.6 %).
+/// Section B runs are cheap (IN-10 at 25: ~40 s).
+pub const DEFAULT_RATE_SECTION_B: f64 = 25.0;
+
+/// The runs go this fraction of d_IN past κ = 0.75: the edge sinks into the soft skin before
+/// the 5 N preload is reached (0.004 d at IN-1 … 0.034 d at IN-9 with calibrated-coarse),
+/// and κ is counted from the preload.
+const LC_END_MARGIN: f64 = 0.08;
 
 /// Build the LC scenario.
 pub fn build(o: &Options) -> Result<ScenarioFile> {
     o.only(&["edge"])?;
     let edge = o.choice("edge", &["wedge", "cylinder"])?;
-    let c = Common::new(o, "LC", DEFAULT_RATE)?;
+    let section = PlantData::load()?.internode(o.internode)?.section;
+    let c = Common::new(o, "LC", if section == Section::A { DEFAULT_RATE } else { DEFAULT_RATE_SECTION_B })?;
     let r_edge = number(&c.app, "LC", "edge_radius_mm")? * 1e-3;
     let half_angle = 0.5 * number(&c.app, "LC", "edge_included_angle_deg")?.to_radians();
     let edge_len = number(&c.app, "LC", "edge_length_mm")? * 1e-3;
@@ -45,7 +61,7 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
     let z_edge = cylinder_touch(&seg, x_mid, r_edge, true) + START_GAP;
     let steel = c.set.steel()?.name;
     let stroke = kappa * d;
-    let duration = (START_GAP + (kappa + END_MARGIN) * d) / c.speed;
+    let duration = (START_GAP + (kappa + LC_END_MARGIN) * d) / c.speed;
     // Plunger frame: origin on the edge axis.
     let mut shapes = vec![ShapeDef::Cylinder { center: [0.0; 3], axis: [0.0, 1.0, 0.0], radius: r_edge, length: edge_len }];
     if edge == "wedge" {
@@ -74,7 +90,7 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
             edge_len * 1e3,
             stroke * 1e3,
             START_GAP * 1e3,
-            kappa + END_MARGIN,
+            kappa + LC_END_MARGIN,
             c.accelerations(o)
         ),
         duration,

@@ -44,8 +44,9 @@ pub(super) const DT_SAFETY: f64 = 0.5;
 pub(super) const START_GAP: f64 = 0.2e-3;
 
 /// The runs go this fraction past the end point (κ = 0.75, the TB stroke), so that the end
-/// point counted from the preload (reached a little after the gap) is inside the run.
-pub(super) const END_MARGIN: f64 = 0.02;
+/// point counted from the preload (reached a little after the gap; later with a soft set)
+/// is inside the run. The validation drops a feature whose end point the run misses.
+pub(super) const END_MARGIN: f64 = 0.05;
 
 /// Everything SC, LC and TB share.
 pub(super) struct Common {
