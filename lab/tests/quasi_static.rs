@@ -1,5 +1,5 @@
 //! Quasi-static check of the loading-rate scaling (SPEC 2.5): TB and SC on the coarse IN-4
-//! at the experiment's default rate and at half of it. Halving the acceleration must move
+//! (and LC on IN-8, Section B) at the experiment's default rate and at half of it. Halving the acceleration must move
 //! the TB peak force and the SC work to κ = 0.75 (Eq. 3.12 from the preload, 2 N) by < 5 %,
 //! and SC must end with kinetic energy ≪ tool work (quasi_static_index < 0.05).
 //!
@@ -72,10 +72,15 @@ fn tb_fraction() -> f64 {
     }
 }
 
-/// Run experiment `name` on the coarse IN-4 at `rate` for `fraction` of its duration.
-fn run(name: &str, rate: f64, fraction: f64) -> Curve {
+/// Run experiment `name` on the coarse IN-`internode` at `rate` for `fraction` of its duration.
+fn run(name: &str, internode: usize, rate: f64, fraction: f64) -> Curve {
+    run_seed(name, internode, rate, fraction, 0)
+}
+
+/// [`run`] with another plant seed (packing and bond strengths).
+fn run_seed(name: &str, internode: usize, rate: f64, fraction: f64, seed: u64) -> Curve {
     // The default set of the coarse resolution (calibrated-coarse): the one the main job runs.
-    let mut o = Options::parse("internode=4&resolution=coarse").unwrap();
+    let mut o = Options::parse(&format!("internode={internode}&resolution=coarse&seed={seed}")).unwrap();
     o.rate = Some(rate);
     let mut s = Scenario::from_file(experiment::build(name, &o).unwrap()).unwrap();
     if fraction < 1.0 {
@@ -99,10 +104,10 @@ fn run(name: &str, rate: f64, fraction: f64) -> Curve {
 }
 
 /// The experiment at its default rate and at half of it, run side by side.
-fn pair(name: &str, default_rate: f64, fraction: f64) -> (Curve, Curve) {
+fn pair(name: &str, internode: usize, default_rate: f64, fraction: f64) -> (Curve, Curve) {
     std::thread::scope(|sc| {
-        let slow = sc.spawn(|| run(name, 0.5 * default_rate, fraction));
-        let fast = run(name, default_rate, fraction);
+        let slow = sc.spawn(|| run(name, internode, 0.5 * default_rate, fraction));
+        let fast = run(name, internode, default_rate, fraction);
         (fast, slow.join().unwrap())
     })
 }
@@ -120,7 +125,7 @@ fn tb_peak_force_is_rate_independent() {
     let rate = experiment::tb::DEFAULT_RATE;
     let pre = preload("TB");
     let fraction = tb_fraction();
-    let (fast, slow) = pair("TB", rate, fraction);
+    let (fast, slow) = pair("TB", 4, rate, fraction);
     let (pf, sf, kf) = fast.peak(pre);
     let (ps, ss, ks) = slow.peak(pre);
     let d = change(pf, ps);
@@ -149,7 +154,7 @@ fn sc_work_is_rate_independent() {
     let pre = preload("SC");
     let kappa = number(&apparatus().unwrap(), "SC", "kappa_end").unwrap();
     let d = internode_geometry(&PlantData::load().unwrap(), Resolution::Coarse, 4).unwrap().outer_diameter;
-    let (fast, slow) = pair("SC", rate, 1.0);
+    let (fast, slow) = pair("SC", 4, rate, 1.0);
     let ((wf, ff), (ws, fs)) = (fast.work_to(pre, kappa * d), slow.work_to(pre, kappa * d));
     let (pf, _, kf) = fast.peak(pre);
     let (ps, _, ks) = slow.peak(pre);
@@ -168,6 +173,45 @@ fn sc_work_is_rate_independent() {
     );
     assert!(d < TOLERANCE, "SC work moves by {:.2} % when the rate is halved", 100.0 * d);
     assert!(qf < 0.05 && qs < 0.05, "SC ends with kinetic energy / tool work = {qf:.3} (rate {rate}), {qs:.3} (rate {})", 0.5 * rate);
+}
+
+/// LC in Section B (hollow rings), whose force depends on the speed far more than Section
+/// A's (lc.rs): at its own default rate, halving it moves the constant-phase force
+/// (κ = 0.30–0.45) and the work to κ = 0.75 of IN-8 by < 5 %, both as means over three
+/// plants (seeds 0–2). Means, because a single hollow ring's collapse is path dependent: the
+/// work of one plant moves by 0.7–5.1 % between the two rates while the three plants differ by
+/// 2.8 % at one rate (~4 min of CPU, two runs at a time; 3.04 % and 1.02 % for the means).
+#[test]
+fn lc_section_b_is_rate_independent() {
+    let rate = experiment::lc::DEFAULT_RATE_SECTION_B;
+    let pre = preload("LC");
+    let kappa = number(&apparatus().unwrap(), "LC", "kappa_end").unwrap();
+    let d = internode_geometry(&PlantData::load().unwrap(), Resolution::Coarse, 8).unwrap().outer_diameter;
+    let constant = |c: &Curve| {
+        let k0 = c.start(pre);
+        let band: Vec<f64> = (k0..c.f.len()).filter(|&k| (0.30 * d..=0.45 * d).contains(&(c.s[k] - c.s[k0]))).map(|k| c.f[k]).collect();
+        assert!(band.len() >= 5, "LC: {} samples in the constant phase", band.len());
+        band.iter().sum::<f64>() / band.len() as f64
+    };
+    let seeds = [0u64, 1, 2];
+    let mut sums = [[0.0; 2]; 2]; // [rate, rate/2] × [F_constant, work]
+    for &seed in &seeds {
+        let (fast, slow) = std::thread::scope(|sc| {
+            let slow = sc.spawn(|| run_seed("LC", 8, 0.5 * rate, 1.0, seed));
+            (run_seed("LC", 8, rate, 1.0, seed), slow.join().unwrap())
+        });
+        for (k, c) in [&fast, &slow].into_iter().enumerate() {
+            let (w, _) = c.work_to(pre, kappa * d);
+            sums[k][0] += constant(c);
+            sums[k][1] += w;
+            println!("LC IN-8 coarse seed {seed} rate {}: F_constant {:.2} N, work {w:.4} J [{:.1} s]", if k == 0 { rate } else { 0.5 * rate }, constant(c), c.secs);
+        }
+    }
+    let n = seeds.len() as f64;
+    let (cf, wf, cs, ws) = (sums[0][0] / n, sums[0][1] / n, sums[1][0] / n, sums[1][1] / n);
+    let (dc, dw) = (change(cf, cs), change(wf, ws));
+    println!("LC IN-8 coarse, means of 3 plants: F_constant {cf:.2} vs {cs:.2} N, work {wf:.4} vs {ws:.4} J at rates {rate} vs {}; changes {:.2} %, {:.2} %", 0.5 * rate, 100.0 * dc, 100.0 * dw);
+    assert!(dc < TOLERANCE && dw < TOLERANCE, "LC IN-8: mean F_constant moves by {:.2} %, mean work by {:.2} % when the rate is halved", 100.0 * dc, 100.0 * dw);
 }
 
 /// Every stalk experiment builds for the ends and the middle of the stalk, with the tool

@@ -238,6 +238,13 @@ def sensitivities(cache, resolution, centers):
     return sens
 
 
+def homogeneity(row):
+    """Σ_j S_j over the groups that scale whole classes (without the E_B-only group, which
+    would count E_B twice): 1 for a force or work if the groups were every modulus and
+    strength (degree one), 0 for a displacement (TB DoP)."""
+    return sum(v for g, v in row.items() if g != "skin_longitudinal_stiffness")
+
+
 def cost(point):
     return sum(math.log(s / m) ** 2 for s, m in point.values() if s > 0 and m > 0)
 
@@ -361,11 +368,17 @@ def previous_fit(path):
     return x, ec, ed, chain
 
 
+def toml_float(v):
+    """6 significant digits, always a TOML float (1.0, not the integer 1)."""
+    t = f"{v:.6g}"
+    return t if any(c in t for c in ".en") else t + ".0"
+
+
 def fmt(v):
     if isinstance(v, str):
         return json.dumps(v, ensure_ascii=False)
     if isinstance(v, float):
-        return f"{v:.6g}" if math.isfinite(v) else '"inf"'
+        return toml_float(v) if math.isfinite(v) else '"inf"'
     if isinstance(v, list):
         return "[" + ", ".join(fmt(x) for x in v) + "]"
     return str(v)
@@ -442,13 +455,13 @@ def write_set(factors, ec, ed, sens, history, command, best, first_tag="referenc
     for sec, table in sens.items():
         lines.append(f"[fit.sensitivity.{sec}]")
         for (e, q, u), row in sorted(table.items()):
-            lines.append(f'"{e}.{q}" = {{ {", ".join(f"{g} = {v:.4f}" for g, v in row.items())}, sum = {sum(row.values()):.4f} }}')
+            lines.append(f'"{e}.{q}" = {{ {", ".join(f"{g} = {v:.4f}" for g, v in row.items())}, sum = {homogeneity(row):.4f} }}')
         lines.append("")
     for p in sorted(factors):
         lines.append(f"[fit.IN-{p}]")
-        lines.append("factors = { " + ", ".join(f"{g} = {math.exp(x):.6g}" for g, x in factors[p].items()) + " }")
+        lines.append("factors = { " + ", ".join(f"{g} = {toml_float(math.exp(x))}" for g, x in factors[p].items()) + " }")
         if first_tag == "start":  # the point the fit started from (the previous set), to reproduce it
-            lines.append("factors_start = { " + ", ".join(f"{g} = {math.exp(x):.6g}" for g, x in zip(GROUPS[section(p)], history[p][0][0])) + " }")
+            lines.append("factors_start = { " + ", ".join(f"{g} = {toml_float(math.exp(x))}" for g, x in zip(GROUPS[section(p)], history[p][0][0])) + " }")
         for it, (x, h) in enumerate(history[p]):
             res = ", ".join(f'"{e}.{q}" = {100 * (s / m - 1):+.1f}' for (e, q, u), (s, m) in sorted(h.items()))
             tag = (first_tag if it == 0 else f"iteration_{it - 1}") + ("_stored" if h is best[p][1] else "")
@@ -498,7 +511,7 @@ def main(argv=None):
     sens = sensitivities(cache, args.resolution, centers)
     for sec, table in sens.items():
         for key, row in sorted(table.items()):
-            print(f"  {sec} {key[0]} {key[1]}: " + ", ".join(f"{g} {v:+.3f}" for g, v in row.items()) + f"  (sum {sum(row.values()):.3f})")
+            print(f"  {sec} {key[0]} {key[1]}: " + ", ".join(f"{g} {v:+.3f}" for g, v in row.items()) + f"  (sum {homogeneity(row):.3f})")
     if args.start:
         print("3. EC restitution and ED strength: carried over from the start set", flush=True)
     else:

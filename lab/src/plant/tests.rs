@@ -357,9 +357,10 @@ fn calibrated_coarse_is_the_reference_set_times_the_stored_factors() {
     let close = |a: f64, b: f64| (a - b).abs() <= 1e-3 * b.abs();
     for p in 1..=10 {
         let f = fit[&format!("IN-{p}")]["factors"].as_table().unwrap();
-        let k = |g: &str| f[g].as_float().unwrap();
+        let num = |v: &toml::Value| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)).unwrap();
+        let k = |g: &str| num(&f[g]);
         // E_B of the longitudinal skin also carries its stiffness-only factor (when fitted)
-        let stiffness = f.get("skin_longitudinal_stiffness").map_or(1.0, |v| v.as_float().unwrap());
+        let stiffness = f.get("skin_longitudinal_stiffness").map_or(1.0, num);
         for (kind, g, e_only) in [(BondKind::SkinTransversal, "skin_transversal", 1.0), (BondKind::SkinLongitudinal, "skin_longitudinal", stiffness)] {
             let (r, c) = (refset.bond_class(kind, p).unwrap(), cal.bond_class(kind, p).unwrap());
             assert!(close(c.youngs_modulus, k(g) * e_only * r.youngs_modulus), "IN-{p} {g}: E_B {} vs {} × {e_only} × {}", c.youngs_modulus, k(g), r.youngs_modulus);
