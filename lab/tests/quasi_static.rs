@@ -7,8 +7,10 @@
 //! job uses): a softer set has slower waves, so the rate that is quasi-static depends on it.
 //! SC: rate 200 vs 100 (~1340 spheres, the two runs side by side, ~40 s). TB: rate 100 vs
 //! 50 on 4846 spheres for the first 40 % of the stroke (12 of 30 mm: the peak is at ~10 mm
-//! with this set; the measured DoP is 6.2–8.5 mm), ~2–4 min of CPU; `MAIZEDEM_QS_FULL=1`
-//! runs the whole stroke.
+//! with this set; the measured DoP is 6.2–8.5 mm), the peak (every step) as the mean of
+//! three plants, ~6 min; `MAIZEDEM_QS_FULL=1` runs the whole stroke. Measured (b93d8a8 set):
+//! TB seeds 0/1/2 137.72/127.21/134.95 N at 100 vs 127.66/128.09/132.13 N at 50, means
+//! 133.29 vs 129.29 N (3.09 %).
 //!
 //! `cargo test -p maizedem-lab --test quasi_static -- --nocapture` prints the figures.
 
@@ -27,6 +29,9 @@ struct Curve {
     s: Vec<f64>,
     f: Vec<f64>,
     qsi: Vec<f64>,
+    /// The engine's running maximum of the tool force at the end (every step, not only the
+    /// samples: a sampled maximum of the jagged TB curve moves with the sample times).
+    peak_every_step: f64,
     /// Wall-clock seconds.
     secs: f64,
 }
@@ -90,8 +95,8 @@ fn run_seed(name: &str, internode: usize, rate: f64, fraction: f64, seed: u64) -
     let t0 = std::time::Instant::now();
     let mut r = s.build().unwrap();
     let idx = |n: &str| r.output_index(n).unwrap_or_else(|| panic!("{name}: no output {n}"));
-    let (is, ifo, iq) = (idx("tool_displacement"), idx("tool_force"), idx("quasi_static_index"));
-    let mut c = Curve { s: Vec::new(), f: Vec::new(), qsi: Vec::new(), secs: 0.0 };
+    let (is, ifo, iq, ip) = (idx("tool_displacement"), idx("tool_force"), idx("quasi_static_index"), idx("peak_force"));
+    let mut c = Curve { s: Vec::new(), f: Vec::new(), qsi: Vec::new(), peak_every_step: 0.0, secs: 0.0 };
     let h = s.duration() / SAMPLES as f64;
     for _ in 0..SAMPLES {
         r.advance(h).unwrap();
@@ -99,6 +104,7 @@ fn run_seed(name: &str, internode: usize, rate: f64, fraction: f64, seed: u64) -
         c.f.push(r.output(ifo).unwrap());
         c.qsi.push(r.output(iq).unwrap());
     }
+    c.peak_every_step = r.output(ip).unwrap();
     c.secs = t0.elapsed().as_secs_f64();
     c
 }
@@ -122,30 +128,44 @@ fn change(a: f64, b: f64) -> f64 {
 
 #[test]
 fn tb_peak_force_is_rate_independent() {
+    // Means over three plants (seeds 0–2), as for LC: the peak of one plant depends on the
+    // order its bonds break in, which a halved rate (or a last-digit change of a parameter)
+    // reshuffles — IN-4, seed 0 alone moved 4.2 % with one rounding of the set, 7.9 % with
+    // the next.
     let rate = experiment::tb::DEFAULT_RATE;
     let pre = preload("TB");
     let fraction = tb_fraction();
-    let (fast, slow) = pair("TB", 4, rate, fraction);
-    let (pf, sf, kf) = fast.peak(pre);
-    let (ps, ss, ks) = slow.peak(pre);
-    let d = change(pf, ps);
-    println!(
-        "TB IN-4 coarse ({:.0} % of the stroke): peak {pf:.2} N at {:.2} mm (qsi {:.2e}) at rate {rate} [{:.1} s]; {ps:.2} N at {:.2} mm (qsi {:.2e}) at rate {} [{:.1} s]; change {:.2} %",
-        100.0 * fraction,
-        sf * 1e3,
-        fast.qsi[kf],
-        fast.secs,
-        ss * 1e3,
-        slow.qsi[ks],
-        0.5 * rate,
-        slow.secs,
-        100.0 * d
-    );
-    // With a shortened stroke: a maximum inside the window, not the force still rising.
-    for (c, k) in [(&fast, kf), (&slow, ks)] {
-        assert!(fraction == 1.0 || k < c.f.len() * 9 / 10, "TB: the force still rises at the end of the window ({:.1} mm)", c.s[c.s.len() - 1] * 1e3);
+    let seeds = [0u64, 1, 2];
+    let (mut mf, mut ms) = (0.0, 0.0);
+    for &seed in &seeds {
+        let (fast, slow) = std::thread::scope(|sc| {
+            let slow = sc.spawn(|| run_seed("TB", 4, 0.5 * rate, fraction, seed));
+            (run_seed("TB", 4, rate, fraction, seed), slow.join().unwrap())
+        });
+        let (_, sf, kf) = fast.peak(pre);
+        let (_, ss, ks) = slow.peak(pre);
+        let (pf, ps) = (fast.peak_every_step, slow.peak_every_step);
+        println!(
+            "TB IN-4 coarse seed {seed} ({:.0} % of the stroke): peak {pf:.2} N (sampled at {:.2} mm, qsi {:.2e}) at rate {rate} [{:.1} s]; {ps:.2} N (at {:.2} mm, qsi {:.2e}) at rate {} [{:.1} s]",
+            100.0 * fraction,
+            sf * 1e3,
+            fast.qsi[kf],
+            fast.secs,
+            ss * 1e3,
+            slow.qsi[ks],
+            0.5 * rate,
+            slow.secs
+        );
+        // With a shortened stroke: a maximum inside the window, not the force still rising.
+        for (c, k) in [(&fast, kf), (&slow, ks)] {
+            assert!(fraction == 1.0 || k < c.f.len() * 9 / 10, "TB: the force still rises at the end of the window ({:.1} mm)", c.s[c.s.len() - 1] * 1e3);
+        }
+        mf += pf / seeds.len() as f64;
+        ms += ps / seeds.len() as f64;
     }
-    assert!(d < TOLERANCE, "TB peak force moves by {:.2} % when the rate is halved", 100.0 * d);
+    let d = change(mf, ms);
+    println!("TB IN-4 coarse, means of 3 plants: peak {mf:.2} vs {ms:.2} N at rates {rate} vs {}; change {:.2} %", 0.5 * rate, 100.0 * d);
+    assert!(d < TOLERANCE, "TB mean peak force moves by {:.2} % when the rate is halved", 100.0 * d);
 }
 
 #[test]
