@@ -77,13 +77,9 @@ fn tb_fraction() -> f64 {
     }
 }
 
-/// Run experiment `name` on the coarse IN-`internode` at `rate` for `fraction` of its duration.
-fn run(name: &str, internode: usize, rate: f64, fraction: f64) -> Curve {
-    run_seed(name, internode, rate, fraction, 0)
-}
-
-/// [`run`] with another plant seed (packing and bond strengths).
-fn run_seed(name: &str, internode: usize, rate: f64, fraction: f64, seed: u64) -> Curve {
+/// Run experiment `name` on the coarse IN-`internode` (plant `seed`: packing and bond
+/// strengths) at `rate` for `fraction` of its duration.
+fn run(name: &str, internode: usize, rate: f64, fraction: f64, seed: u64) -> Curve {
     // The default set of the coarse resolution (calibrated-coarse): the one the main job runs.
     let mut o = Options::parse(&format!("internode={internode}&resolution=coarse&seed={seed}")).unwrap();
     o.rate = Some(rate);
@@ -110,10 +106,10 @@ fn run_seed(name: &str, internode: usize, rate: f64, fraction: f64, seed: u64) -
 }
 
 /// The experiment at its default rate and at half of it, run side by side.
-fn pair(name: &str, internode: usize, default_rate: f64, fraction: f64) -> (Curve, Curve) {
+fn pair(name: &str, internode: usize, default_rate: f64, fraction: f64, seed: u64) -> (Curve, Curve) {
     std::thread::scope(|sc| {
-        let slow = sc.spawn(|| run(name, internode, 0.5 * default_rate, fraction));
-        let fast = run(name, internode, default_rate, fraction);
+        let slow = sc.spawn(|| run(name, internode, 0.5 * default_rate, fraction, seed));
+        let fast = run(name, internode, default_rate, fraction, seed);
         (fast, slow.join().unwrap())
     })
 }
@@ -138,10 +134,7 @@ fn tb_peak_force_is_rate_independent() {
     let seeds = [0u64, 1, 2];
     let (mut mf, mut ms) = (0.0, 0.0);
     for &seed in &seeds {
-        let (fast, slow) = std::thread::scope(|sc| {
-            let slow = sc.spawn(|| run_seed("TB", 4, 0.5 * rate, fraction, seed));
-            (run_seed("TB", 4, rate, fraction, seed), slow.join().unwrap())
-        });
+        let (fast, slow) = pair("TB", 4, rate, fraction, seed);
         let (_, sf, kf) = fast.peak(pre);
         let (_, ss, ks) = slow.peak(pre);
         let (pf, ps) = (fast.peak_every_step, slow.peak_every_step);
@@ -174,7 +167,7 @@ fn sc_work_is_rate_independent() {
     let pre = preload("SC");
     let kappa = number(&apparatus().unwrap(), "SC", "kappa_end").unwrap();
     let d = internode_geometry(&PlantData::load().unwrap(), Resolution::Coarse, 4).unwrap().outer_diameter;
-    let (fast, slow) = pair("SC", 4, rate, 1.0);
+    let (fast, slow) = pair("SC", 4, rate, 1.0, 0);
     let ((wf, ff), (ws, fs)) = (fast.work_to(pre, kappa * d), slow.work_to(pre, kappa * d));
     let (pf, _, kf) = fast.peak(pre);
     let (ps, _, ks) = slow.peak(pre);
@@ -216,10 +209,7 @@ fn lc_section_b_is_rate_independent() {
     let seeds = [0u64, 1, 2];
     let mut sums = [[0.0; 2]; 2]; // [rate, rate/2] × [F_constant, work]
     for &seed in &seeds {
-        let (fast, slow) = std::thread::scope(|sc| {
-            let slow = sc.spawn(|| run_seed("LC", 8, 0.5 * rate, 1.0, seed));
-            (run_seed("LC", 8, rate, 1.0, seed), slow.join().unwrap())
-        });
+        let (fast, slow) = pair("LC", 8, rate, 1.0, seed);
         for (k, c) in [&fast, &slow].into_iter().enumerate() {
             let (w, _) = c.work_to(pre, kappa * d);
             sums[k][0] += constant(c);

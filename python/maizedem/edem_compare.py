@@ -16,8 +16,6 @@ import pathlib
 import sys
 import time
 
-import numpy as np
-
 from . import fmu, measured, validate
 
 EDEM = measured.load("edem_reference.toml")["reference"]
@@ -33,7 +31,8 @@ def extract(exp, run):
         rows.append(("F_kappa_0.75", "N", feats.get(("F_kappa_0.75", "N"))))
     elif exp == "TB":
         rows += [("F_peak", "N", feats.get(("F_max", "N"))), ("DoP", "mm", feats.get(("DoP", "mm")))]
-        if s[-1] - s[np.argmax(f >= validate.PRELOAD["TB"])] >= 0.99 * validate.STROKE_TB_M:
+        s0, _ = validate.after_preload(s, f, validate.PRELOAD["TB"])
+        if s0 is not None and s0[-1] >= 0.99 * validate.STROKE_TB_M:
             rows.append(("F_ultimate", "N", feats.get(("F_ultimate", "N"))))
     elif exp == "DC":
         rows += [("F_peak", "N", float(f.max())), ("work", "J", feats.get(("work", "J")))]
