@@ -1,7 +1,8 @@
 """Calibration of the default (coarse) resolution against the thesis's measurements, with
 scipy, through the MaizeLab FMU (fmpy). Writes data/parameters/calibrated-coarse.toml.
 
-    python -m maizedem.calibrate [--iterations 2] [--jobs 2] [--start SET.toml]
+    python -m maizedem.calibrate [--iterations 2] [--jobs 2] [--start SET.toml] [--pith]
+                                 [--internodes 6,7,8,9,10]
 
 Why a calibration: the reference set (Tables 5.4, 5.5) was calibrated by the thesis for its
 own particles (IN-4 skin d_p 1.4 mm). The coarse skin ring is thicker (20 spheres, 2.5 mm at
@@ -14,7 +15,8 @@ a bond class scaled together, so the failure strain of the thesis stays, except 
   skin_longitudinal — E_B, S_T, S_S of the P41–P41/P42–P42 bonds (TB)
   skin_longitudinal_stiffness — E_B alone of those bonds (moves their failure strain: TB
                       peak vs its displacement and the work)
-  core              — E_B, S_T of core and skin–core bonds, E_P of core particles (Section A)
+  core              — E_B, S_T of core and skin–core bonds, E_P of core particles (Section A;
+                      Section B too with the pith)
   skin_particles    — E_P of the skin particles (Hertz contacts of the crushed skin)
 and, plant-wide, the ear–sheet restitution per sheet (EC). Metrics: SC F(κ = 0.75) and work,
 LC F_max, F_constant and work, TB F_max, F_ultimate, DoP (Eq. 4.20) and work, DC work.
@@ -22,6 +24,12 @@ LC F_max, F_constant and work, TB F_max, F_ultimate, DoP (Eq. 4.20) and work, DC
 `--start SET.toml` starts from a fitted set (its factors are the first point, the
 sensitivities are taken there, its EC and ED results are kept) instead of the reference
 set; the commands that made the start set are stored as `previous_commands`.
+`--internodes` fits only those internodes (the others keep the start set's factors; needs
+`--start`). `--pith` models the Section B pith (data/plant.toml [structure.section_B_pith];
+not the thesis's model): every run gets `pith=1`, Section B fits the core group too (starting
+from the geometric mean of the start set's Section A core factors where the start set has no
+Section B core), and the set says `[model] section_b_pith = true`. A start set with the pith
+implies `--pith`.
 
 How (a chord / fixed-Jacobian Gauss–Newton on logarithms):
  1. baseline: SC, LC, TB (every internode) and DC (IN-1, IN-10, the measured ones) with the
@@ -64,6 +72,7 @@ SECTION_A = range(1, 6)
 SENSITIVITY_INTERNODE = {"A": 4, "B": 8}
 GROUPS = {"A": ["skin_transversal", "skin_longitudinal", "skin_longitudinal_stiffness", "core", "skin_particles"],
           "B": ["skin_transversal", "skin_longitudinal", "skin_longitudinal_stiffness", "skin_particles"]}
+PITH = False  # the Section B pith is modelled (--pith); set once by main()
 EXPERIMENTS = ("SC", "LC", "TB", "DC")
 DC_INTERNODES = (1, 10)  # the only measured DC works (4.2.5)
 PERTURBATION = 0.5
@@ -75,6 +84,11 @@ OUT_TOML = measured.DATA / "parameters" / f"{SET_NAME}.toml"
 
 def section(p):
     return "A" if p in SECTION_A else "B"
+
+
+def groups(sec):
+    """The fitted groups of a section: GROUPS, and the core in Section B with the pith."""
+    return GROUPS[sec] + (["core"] if PITH and sec == "B" else [])
 
 
 def bond_ref(cls):
@@ -115,7 +129,7 @@ def override_text(d):
 
 
 def spec(e, p, resolution):
-    return f"{e}?internode={p}&set=reference&resolution={resolution}"
+    return f"{e}?internode={p}&set=reference&resolution={resolution}" + ("&pith=1" if PITH else "")
 
 
 class Cache:
@@ -219,17 +233,18 @@ def perturbed(center, g):
 def sensitivity_runs(centers, resolution):
     """The runs behind the sensitivities: at each section's internode, its centre point
     (`centers[section]`, {group: k}; {} = the reference set) and one run per group."""
-    return [r for sec, p in SENSITIVITY_INTERNODE.items() for f in [centers[sec]] + [perturbed(centers[sec], g) for g in GROUPS[sec]]
-            for r in point_runs(p, f, resolution, True)]
+    return [r for sec, c in centers.items() for f in [c] + [perturbed(c, g) for g in groups(sec)]
+            for r in point_runs(SENSITIVITY_INTERNODE[sec], f, resolution, True)]
 
 
 def sensitivities(cache, resolution, centers):
     """{section: {(e, q, u): {group: S}}} from the perturbed runs at the section's internode."""
     sens = {}
-    for sec, p in SENSITIVITY_INTERNODE.items():
+    for sec in centers:
+        p = SENSITIVITY_INTERNODE[sec]
         base = collect(cache, point_runs(p, centers[sec], resolution, True))
         sens[sec] = {}
-        for g in GROUPS[sec]:
+        for g in groups(sec):
             pert = collect(cache, point_runs(p, perturbed(centers[sec], g), resolution, True))
             for key, v0 in base.items():
                 v1 = pert.get(key, float("nan"))
@@ -249,16 +264,22 @@ def cost(point):
     return sum(math.log(s / m) ** 2 for s, m in point.values() if s > 0 and m > 0)
 
 
+def best_point(points):
+    """The point (x, {key: (simulated, measured)}) with the most metrics, then the least
+    squared log error."""
+    return min(points, key=lambda h: (-len(h[1]), cost(h[1])))
+
+
 def fit_internode(p, point, x_point, sens, step=2.0):
     """Least squares in x = ln k for internode p, linearised at the realised `point`
     ({key: (simulated, measured)} at x_point) with sensitivities `sens` ({key: {group: S}});
     a step moves each ln k by at most `step` (a trust region: the model is only locally
     log-linear)."""
-    groups = GROUPS[section(p)]
-    keys = [k for k, (sim, meas) in point.items() if sim > 0 and meas > 0 and len(sens.get(k, {})) == len(groups)]
+    names = groups(section(p))
+    keys = [k for k, (sim, meas) in point.items() if sim > 0 and meas > 0 and len(sens.get(k, {})) == len(names)]
     if not keys:
         return list(x_point)
-    S = np.array([[sens[k][g] for g in groups] for k in keys])
+    S = np.array([[sens[k][g] for g in names] for k in keys])
     y0 = np.array([math.log(point[k][0]) for k in keys])
     ym = np.array([math.log(point[k][1]) for k in keys])
     x0 = np.array(x_point)
@@ -274,18 +295,18 @@ def fit_internode(p, point, x_point, sens, step=2.0):
 def broyden(sens, p, old, new):
     """Rank-one (Broyden) update of internode p's sensitivities from two realised points
     (x, {key: (simulated, measured)}): the secant condition S Δx = Δ ln(metric)."""
-    groups = GROUPS[section(p)]
+    names = groups(section(p))
     dx = np.array(new[0]) - np.array(old[0])
     n2 = float(dx @ dx)
     if n2 < 1e-12:
         return sens
     out = {k: dict(v) for k, v in sens.items()}
     for k, row in sens.items():
-        if k in old[1] and k in new[1] and old[1][k][0] > 0 and new[1][k][0] > 0 and len(row) == len(groups):
-            s = np.array([row[g] for g in groups])
+        if k in old[1] and k in new[1] and old[1][k][0] > 0 and new[1][k][0] > 0 and len(row) == len(names):
+            s = np.array([row[g] for g in names])
             dy = math.log(new[1][k][0] / old[1][k][0])
             s = s + (dy - s @ dx) * dx / n2
-            out[k] = dict(zip(groups, s.tolist()))
+            out[k] = dict(zip(names, s.tolist()))
     return out
 
 
@@ -345,15 +366,24 @@ def fit_ed(fmu_path, cache, ec):
     return {"tensile_strength": s_best, "force": f_best, "log_residual": math.log(f_best / target), "runs": runs}
 
 
+def start_has_pith(path):
+    """Whether a fitted set models the Section B pith (`[model] section_b_pith`)."""
+    with open(path, "rb") as f:
+        return bool(tomllib.load(f).get("model", {}).get("section_b_pith", False))
+
+
 def previous_fit(path):
-    """A fitted set to start from (`--start`): ln k per internode for GROUPS (0 for a group it
-    did not fit), its EC restitutions and its ED result, so neither is fitted again."""
+    """A fitted set to start from (`--start`): ln k per internode for the groups (0 for a group
+    it did not fit; a Section B core it did not fit starts at the geometric mean of its Section A
+    core factors), its EC restitutions and its ED result, so neither is fitted again."""
     with open(path, "rb") as f:
         t = tomllib.load(f)
     x = {}
+    core_a = [math.log(t["fit"][f"IN-{p}"]["factors"]["core"]) for p in SECTION_A if "core" in t["fit"][f"IN-{p}"]["factors"]]
     for p in range(1, 11):
         k = t["fit"][f"IN-{p}"]["factors"]
-        x[p] = [math.log(k.get(g, 1.0)) for g in GROUPS[section(p)]]
+        x[p] = [math.log(k[g]) if g in k else (sum(core_a) / len(core_a) if g == "core" and core_a else 0.0)
+                for g in groups(section(p))]
     ec = {sheet: {"restitution": t["interaction"][key]["restitution"]}
           for sheet, key in (("steel", "ear_steel"), ("polyethylene", "ear_polyethylene")) if key in t["interaction"]}
     sh = t["bond_class"]["shank_ear"]
@@ -416,6 +446,10 @@ def write_set(factors, ec, ed, sens, history, command, best, first_tag="referenc
         body = body[:sec] + block + body[end:]
     lines.append(body.rstrip())
     lines.append("")
+    if PITH:
+        lines += ["[model]",
+                  'source = "ours, not the thesis: the Section B pith of data/plant.toml [structure.section_B_pith] (python -m maizedem.calibrate --pith)"',
+                  "section_b_pith = true", ""]
     for sheet, key in (("steel", "ear_steel"), ("polyethylene", "ear_polyethylene")):
         if sheet in ec:
             lines += [f"[interaction.{key}]",
@@ -461,7 +495,7 @@ def write_set(factors, ec, ed, sens, history, command, best, first_tag="referenc
         lines.append(f"[fit.IN-{p}]")
         lines.append("factors = { " + ", ".join(f"{g} = {toml_float(math.exp(x))}" for g, x in factors[p].items()) + " }")
         if first_tag == "start":  # the point the fit started from (the previous set), to reproduce it
-            lines.append("factors_start = { " + ", ".join(f"{g} = {toml_float(math.exp(x))}" for g, x in zip(GROUPS[section(p)], history[p][0][0])) + " }")
+            lines.append("factors_start = { " + ", ".join(f"{g} = {toml_float(math.exp(x))}" for g, x in zip(groups(section(p)), history[p][0][0])) + " }")
         for it, (x, h) in enumerate(history[p]):
             res = ", ".join(f'"{e}.{q}" = {100 * (s / m - 1):+.1f}' for (e, q, u), (s, m) in sorted(h.items()))
             tag = (first_tag if it == 0 else f"iteration_{it - 1}") + ("_stored" if h is best[p][1] else "")
@@ -480,7 +514,16 @@ def main(argv=None):
     ap.add_argument("--cache", default=str(fmu.REPO / "out" / "calibration" / "runs.json"))
     ap.add_argument("--start", default=None, help="a fitted set (TOML) to start from instead of the reference set; "
                     "its EC and ED results are kept")
+    ap.add_argument("--pith", action="store_true", help="model the Section B pith (ours, not the thesis); implied by a start set with it")
+    ap.add_argument("--internodes", default=None, help="fit only these (e.g. 6,7,8,9,10); the others keep the start set's factors")
     args = ap.parse_args(argv)
+    global PITH
+    PITH = args.pith or bool(args.start and start_has_pith(args.start))
+    if args.internodes and not args.start:
+        raise SystemExit("--internodes needs --start (the set the other internodes keep)")
+    fitted = sorted({int(v.strip().removeprefix("IN-")) for v in args.internodes.split(",")}) if args.internodes else list(range(1, 11))
+    if not set(fitted) <= set(range(1, 11)):
+        raise SystemExit(f"--internodes {args.internodes}: internodes are 1…10")
     shown = [a for a in (argv if argv is not None else sys.argv[1:])]
     for opt in ("--fmu", "--cache"):  # machine-local paths: not part of the reproducing command
         while opt in shown:
@@ -495,10 +538,10 @@ def main(argv=None):
     if args.start:
         x_start, ec, ed, chain = previous_fit(args.start)
     else:
-        x_start, chain = {p: [0.0] * len(GROUPS[section(p)]) for p in internodes}, []
+        x_start, chain = {p: [0.0] * len(groups(section(p))) for p in internodes}, []
 
     def as_factors(p, x):
-        return {g: math.exp(v) for g, v in zip(GROUPS[section(p)], x)} if any(x) else {}
+        return {g: math.exp(v) for g, v in zip(groups(section(p)), x)} if any(x) else {}
 
     def realise(p, x):
         return point_runs(p, as_factors(p, x), args.resolution)
@@ -506,7 +549,8 @@ def main(argv=None):
     print(f"1. baseline ({'the start set ' + args.start if args.start else 'reference set'})", flush=True)
     run_all(path, args.jobs, cache, [r for p in internodes for r in realise(p, x_start[p])])
     print("2. sensitivities", flush=True)
-    centers = {sec: as_factors(p, x_start[p]) for sec, p in SENSITIVITY_INTERNODE.items()}
+    sections = {section(p) for p in fitted}
+    centers = {sec: as_factors(p, x_start[p]) for sec, p in SENSITIVITY_INTERNODE.items() if sec in sections}
     run_all(path, args.jobs, cache, sensitivity_runs(centers, args.resolution))
     sens = sensitivities(cache, args.resolution, centers)
     for sec, table in sens.items():
@@ -522,22 +566,23 @@ def main(argv=None):
 
     # history[p] = [(x, {key: (simulated, measured)})], the first at the start (reference) set
     history = {p: [(x_start[p], measured_point(p, collect(cache, realise(p, x_start[p]))))] for p in internodes}
-    local = {p: sens[section(p)] for p in internodes}  # per internode, Broyden-updated
+    local = {p: sens[section(p)] for p in fitted}  # per internode, Broyden-updated
     for it in range(args.iterations + 1):
         print(f"4.{it} fit and realise", flush=True)
-        new = {p: fit_internode(p, history[p][-1][1], history[p][-1][0], local[p]) for p in internodes}
-        run_all(path, args.jobs, cache, [r for p in internodes for r in realise(p, new[p])])
-        for p in internodes:
+        new = {p: fit_internode(p, history[p][-1][1], history[p][-1][0], local[p]) for p in fitted}
+        run_all(path, args.jobs, cache, [r for p in fitted for r in realise(p, new[p])])
+        for p in fitted:
             history[p].append((new[p], measured_point(p, collect(cache, realise(p, new[p])))))
             local[p] = broyden(local[p], p, history[p][-2], history[p][-1])
-        errs = [abs(s / m - 1) for p in internodes for (s, m) in history[p][-1][1].values()]
+        errs = [abs(s / m - 1) for p in fitted for (s, m) in history[p][-1][1].values()]
         print(f"  iteration {it}: {len(errs)} metrics, {sum(e <= 0.15 for e in errs)} within 15 %, "
               f"{sum(e <= 0.30 for e in errs)} within 30 %", flush=True)
     # The stored point of each internode: the realised iterate with the least squared log error
-    # (a start set is itself a candidate; the reference set is not).
+    # among those with the most metrics (a run that ends early drops a metric, which must not
+    # pass for a better fit); a start set is itself a candidate, the reference set is not.
     first = 0 if args.start else 1
-    best = {p: min(history[p][first:], key=lambda h: cost(h[1])) for p in internodes}
-    factors = {p: dict(zip(GROUPS[section(p)], best[p][0])) for p in internodes}
+    best = {p: best_point(history[p][first:]) for p in internodes}
+    factors = {p: dict(zip(groups(section(p)), best[p][0])) for p in internodes}
     write_set(factors, ec, ed, sens, history, command, best, "start" if args.start else "reference", chain)
     return 0
 

@@ -19,6 +19,7 @@ import math
 import pathlib
 import sys
 import time
+import tomllib
 
 import numpy as np
 
@@ -213,6 +214,34 @@ def plots(out, runs, table, metrics):
         plt.close(fig)
 
 
+def summary_by_group(metrics):
+    """{group: {n, within_15pct, within_30pct}} for Section A (IN-1…5), Section B (IN-6…10),
+    the plant-level tests (EC, ED, CB) and each experiment by section."""
+    def key_of(m):
+        return "A" if 1 <= m["internode"] <= 5 else "B" if m["internode"] >= 6 else None
+    groups = {}
+    for m in metrics:
+        sec = key_of(m)
+        names = [f"Section {sec}", f"{m['experiment']} Section {sec}"] if sec else ["EC, ED, CB"]
+        for g in names:
+            row = groups.setdefault(g, {"n": 0, "within_15pct": 0, "within_30pct": 0})
+            row["n"] += 1
+            row["within_15pct"] += abs(m["rel_error"]) <= 0.15
+            row["within_30pct"] += abs(m["rel_error"]) <= 0.30
+    order = ["Section A", "Section B", "EC, ED, CB"]
+    return {g: groups[g] for g in order + sorted(set(groups) - set(order)) if g in groups}
+
+
+def model_effects(set_name):
+    """Effects beyond the thesis's model that parameter set `set_name` switches on
+    (its `[model]` table)."""
+    path = measured.DATA / "parameters" / f"{set_name}.toml"
+    with open(path, "rb") as f:
+        model = tomllib.load(f).get("model", {})
+    return [{"section_b_pith": "Section B pith (data/plant.toml [structure.section_B_pith])"}.get(k, k)
+            for k, v in model.items() if v is True]
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", default=str(fmu.REPO / "out" / "validation"))
@@ -258,8 +287,10 @@ def main(argv=None):
     n = len(metrics)
     within = lambda tol: sum(abs(m["rel_error"]) <= tol for m in metrics)  # noqa: E731
     summary = {"n": n, "within_15pct": within(0.15), "within_30pct": within(0.30)}
+    by_group = summary_by_group(metrics)
+    effects = model_effects(args.set)
     report = {"options": {"set": args.set, "resolution": args.resolution, "fmu": str(path)},
-              "metrics": metrics, "summary": summary, "failures": failures,
+              "model_effects": effects, "metrics": metrics, "summary": summary, "summary_by_group": by_group, "failures": failures,
               "runs": [{"spec": r["spec"], "seconds": round(r["seconds"], 1), "dt": r["dt"], "duration": r["duration"]}
                        for r in runs.values()],
               "wall_seconds": round(time.time() - t0, 1)}
@@ -269,7 +300,10 @@ def main(argv=None):
     lines = [f"# Virtual laboratory vs measurements ({args.resolution} resolution, parameter set `{args.set}`)", "",
              f"{n} metrics: {summary['within_15pct']} within 15 %, {summary['within_30pct']} within 30 % "
              f"(the thesis's acceptance criterion); wall time {report['wall_seconds']} s.", "",
-             "| experiment | internode | quantity | measured | simulated | rel. error | source |", "|---|---|---|---|---|---|---|"]
+             "Effects beyond the thesis's model in this set: " + (", ".join(effects) if effects else "none") + ".", "",
+             "| group | n | within 15 % | within 30 % |", "|---|---|---|---|"]
+    lines += [f"| {g} | {v['n']} | {v['within_15pct']} | {v['within_30pct']} |" for g, v in by_group.items()]
+    lines += ["", "| experiment | internode | quantity | measured | simulated | rel. error | source |", "|---|---|---|---|---|---|---|"]
     for m in metrics:
         lines.append(f"| {m['experiment']} | {m['internode'] or '-'} | {m['quantity']} [{m['unit']}] | {m['measured']:.4g} | "
                      f"{m['simulated']:.4g} | {100 * m['rel_error']:+.1f} % | {m['source']} |")

@@ -82,12 +82,15 @@ def test_factor_groups_compose_into_one_override_per_parameter():
     assert e == e2
 
 
-def test_start_set_carries_its_factors_ec_and_ed():
+def test_start_set_carries_its_factors_ec_and_ed(monkeypatch):
+    pith = calibrate.start_has_pith(calibrate.OUT_TOML)
+    monkeypatch.setattr(calibrate, "PITH", pith)
     x, ec, ed, chain = calibrate.previous_fit(calibrate.OUT_TOML)
     shipped = tomllib.loads(calibrate.OUT_TOML.read_text())
+    assert shipped.get("model", {}).get("section_b_pith", False) == pith
     for p in range(1, 11):
         k = shipped["fit"][f"IN-{p}"]["factors"]
-        groups = calibrate.GROUPS[calibrate.section(p)]
+        groups = calibrate.groups(calibrate.section(p))
         assert len(x[p]) == len(groups)
         for g, v in zip(groups, x[p]):
             assert math.isclose(math.exp(v), k.get(g, 1.0), rel_tol=1e-9), (p, g)
@@ -96,6 +99,57 @@ def test_start_set_carries_its_factors_ec_and_ed():
         assert ed["tensile_strength"] == shipped["bond_class"]["shank_ear"]["tensile_strength"]
         assert all(len(r) == 2 for r in ed["runs"]) and len(ed["runs"]) >= 2
     assert chain[-1] == shipped["fit"]["command"] and all(c.startswith("python -m maizedem.calibrate") for c in chain)
+
+
+def test_pith_switches_the_runs_and_the_section_b_groups(monkeypatch, tmp_path):
+    # Off: the thesis's hollow Section B (no pith option, no core group there).
+    monkeypatch.setattr(calibrate, "PITH", False)
+    assert "pith" not in calibrate.spec("SC", 8, "coarse")
+    assert "core" not in calibrate.groups("B") and "core" in calibrate.groups("A")
+    # On: every run asks for the pith, Section B fits the core; a start set without a Section B
+    # core starts it at the geometric mean of its Section A core factors.
+    monkeypatch.setattr(calibrate, "PITH", True)
+    assert calibrate.spec("LC", 8, "coarse").endswith("&pith=1")
+    assert calibrate.groups("B")[-1] == "core" and calibrate.groups("A") == calibrate.GROUPS["A"]
+    lines = ["[interaction]", "[bond_class.shank_ear]", "tensile_strength = 45e6", "[fit]", 'command = "python -m maizedem.calibrate"']
+    for p in range(1, 11):
+        core = f", core = {0.1 * p}" if p <= 5 else ""
+        lines.append(f"[fit.IN-{p}]\nfactors = {{ skin_transversal = 0.5{core} }}")
+    start = tmp_path / "start.toml"
+    start.write_text("\n".join(lines) + "\n")
+    assert not calibrate.start_has_pith(start)
+    x, _, _, _ = calibrate.previous_fit(start)
+    mean_a = sum(math.log(0.1 * p) for p in range(1, 6)) / 5
+    for p in range(6, 11):
+        k = dict(zip(calibrate.groups("B"), x[p]))
+        assert math.isclose(k["core"], mean_a, rel_tol=1e-12) and math.isclose(k["skin_transversal"], math.log(0.5))
+        assert k["skin_particles"] == 0.0  # not in the start set: the reference value
+    # the overrides of the core group are the same for a Section B internode
+    e = calibrate.entries(8, {"core": 0.25})
+    assert set(e) == {"bond_class.core.IN-8.youngs_modulus", "bond_class.core.IN-8.tensile_strength",
+                      "bond_class.skin_core.IN-8.youngs_modulus", "bond_class.skin_core.IN-8.tensile_strength",
+                      "material.core.IN-8.youngs_modulus"}
+
+
+def test_stored_point_needs_every_metric():
+    # a point that lost a metric (its run ended early) cannot win by its smaller error sum
+    full = ([0.0], {("SC", "F", "N"): (1.2, 1.0), ("SC", "W", "J"): (1.2, 1.0)})
+    short = ([1.0], {("SC", "F", "N"): (1.0, 1.0)})
+    better = ([2.0], {("SC", "F", "N"): (1.1, 1.0), ("SC", "W", "J"): (0.9, 1.0)})
+    assert calibrate.best_point([short, full]) is full
+    assert calibrate.best_point([full, short, better]) is better
+
+
+def test_report_groups_count_each_metric_once_per_group():
+    ms = [{"experiment": e, "internode": p, "rel_error": r}
+          for e, p, r in [("SC", 1, 0.1), ("SC", 7, 0.2), ("TB", 7, -0.4), ("LC", 5, 0.16), ("EC", 0, 0.01), ("CB", 0, 2.0)]]
+    g = validate.summary_by_group(ms)
+    assert list(g)[:3] == ["Section A", "Section B", "EC, ED, CB"]
+    assert g["Section A"] == {"n": 2, "within_15pct": 1, "within_30pct": 2}
+    assert g["Section B"] == {"n": 2, "within_15pct": 0, "within_30pct": 1}
+    assert g["EC, ED, CB"] == {"n": 2, "within_15pct": 1, "within_30pct": 1}
+    assert g["TB Section B"]["n"] == 1 and g["SC Section B"]["within_30pct"] == 1
+    assert validate.model_effects("reference") == [] and validate.model_effects("calibrated-thesis") == []
 
 
 def test_tb_features_of_a_known_curve():

@@ -27,7 +27,7 @@
 
 use super::{apparatus, number, probe, quasi_static_probe, Options};
 use crate::error::{LabError, Result};
-use crate::plant::{segment, Layout, ParameterSet, PartKind, PlantData};
+use crate::plant::{segment, Layout, ParameterSet, PartKind};
 use crate::scenario::{GeometryDef, Meta, MotionDef, Numerics, OutputDef, ScenarioFile, ShapeDef};
 
 /// Default loading-rate factor (tool speed 300 mm/min × rate).
@@ -45,7 +45,7 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
     o.only(&["load_at"])?;
     let load_at = o.choice("load_at", &["span", "middle"])?;
     let set = ParameterSet::load(&o.set)?;
-    let plant = PlantData::load()?;
+    let plant = o.plant(&set)?;
     let app = apparatus()?;
     let mm = 1e-3;
     let span = number(&app, "CB", "span_mm")? * mm;
@@ -78,7 +78,7 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
     let steel = set.steel()?;
     let duration = stroke / speed;
     let n_spheres = seg.spheres.len();
-    let name = format!("CB?resolution={}&set={}&load_at={load_at}&rate={rate}&mass={}&seed={}", o.resolution.name(), o.set, o.mass, o.seed);
+    let name = format!("CB?resolution={}&set={}&load_at={load_at}&rate={rate}&mass={}&seed={}{}", o.resolution.name(), o.set, o.mass, o.seed, o.pith_suffix());
     let description = format!(
         "Cantilever bending of N-1…N-7 (IN-1…IN-6, {} spheres, {} held up to N-3): d {} mm cylinder {:.1} mm above N-3 ({:+.1} mm from mid IN-6), stroke {} mm at {} mm/min × rate {rate} = {:.3} m/s; density scale {}; parameter set {}",
         n_spheres,

@@ -40,7 +40,7 @@ use std::f64::consts::PI;
 
 use super::{apparatus, number, probe, quasi_static_probe, Options};
 use crate::error::{LabError, Result};
-use crate::plant::{internode_sample, ParameterSet, PlantData};
+use crate::plant::{internode_sample, ParameterSet};
 use crate::scenario::{GeometryDef, Meta, MotionDef, Numerics, OutputDef, ScenarioFile, ShapeDef};
 
 /// Default sample length (mm): the blade (3 mm) and both 6 mm gaps span 15 mm; 50 mm (as SC)
@@ -177,7 +177,7 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
     };
     let length_name = length_mm.map_or("full".to_string(), |l| format!("{l}"));
     let set = ParameterSet::load(&o.set)?;
-    let plant = PlantData::load()?;
+    let plant = o.plant(&set)?;
     let app = apparatus()?;
     let mm = 1e-3;
     let speed = number(&app, "DC", "blade_speed_m_per_s")?;
@@ -218,7 +218,7 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
     let duration = distance / speed;
     let n_spheres = seg.spheres.len();
 
-    let name = format!("DC?internode={}&resolution={}&set={}&length={length_name}&edge={edge}&ends={ends}&mass={}&seed={}", o.internode, o.resolution.name(), o.set, o.mass, o.seed);
+    let name = format!("DC?internode={}&resolution={}&set={}&length={length_name}&edge={edge}&ends={ends}&mass={}&seed={}{}", o.internode, o.resolution.name(), o.set, o.mass, o.seed, o.pith_suffix());
     let description = format!(
         "Dynamic cutting of IN-{} (sample length {} mm from mid-internode, {:.1} mm modelled, d {:.2} mm, {} spheres, {} held in the end layers): {edge}-edged blade ({} mm, {:.0}°, {} mm high) at the real speed {} m/s (no rate scaling) over {:.0} mm, supports {} mm from the blade; density scale {}; parameter set {}",
         o.internode,

@@ -103,7 +103,7 @@
 
 use super::{apparatus, number, probe, quasi_static_probe, Options};
 use crate::error::{LabError, Result};
-use crate::plant::{segment, BondKind, Ear, Layout, ParameterSet, PlantData, Shank};
+use crate::plant::{segment, BondKind, Ear, Layout, ParameterSet, Shank};
 use crate::scenario::{BondsDef, ClumpDef, FormRule, GeometryDef, Meta, MotionDef, Numerics, OutputDef, ScenarioFile, ShapeDef, SphereDef};
 
 /// Default loading-rate factor (deck speed 600 mm/min × rate) of `stalk=rigid` (the
@@ -184,7 +184,7 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
     let rigid = stalk_mode == "rigid";
     let rate = o.rate.unwrap_or(if rigid { DEFAULT_RATE } else { DEFAULT_RATE_CLAMPED });
     let set = ParameterSet::load(&o.set)?;
-    let plant = PlantData::load()?;
+    let plant = o.plant(&set)?;
     let ear = Ear::load()?;
     let shank = Shank::load()?;
     let app = apparatus()?;
@@ -358,7 +358,7 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
     let front = if front_on { format!("front plate closing the slot beyond {:.0} mm from the stalk axis", front_start * 1e3) } else { "no front plate (slot open to the plates' end)".into() };
     Ok(ScenarioFile {
         scenario: Meta {
-            name: format!("ED?resolution={}&set={}&rate={rate}&mass={}&seed={}&gravity={gravity}&stalk={stalk_mode}&front_plate={front_mode}", res.name(), o.set, o.mass, o.seed),
+            name: format!("ED?resolution={}&set={}&rate={rate}&mass={}&seed={}&gravity={gravity}&stalk={stalk_mode}&front_plate={front_mode}{}", res.name(), o.set, o.mass, o.seed, o.pith_suffix()),
             description: format!(
                 "Ear detachment: N-5…N-7 stalk ({stalk_mode}: {stalk_count} spheres, {fixed} fixed), shank #1 at {:.2} of IN-6, shank 10 × d {:.1} mm, ear clump {} spheres {:.1} g tilted {:.1}° below horizontal \
                  (CM {:.1} mm from the axis); deck plates, {:.0} mm slot, {front}, +Z at {speed:.4} m/s (600 mm/min × {rate}) from {:.1} mm below the ear, stroke {:.0} mm; \

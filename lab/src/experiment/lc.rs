@@ -40,9 +40,10 @@ pub const DEFAULT_RATE: f64 = 400.0;
 pub const DEFAULT_RATE_SECTION_B: f64 = 25.0;
 
 /// The runs go this fraction of d_IN past κ = 0.75: the edge sinks into the soft skin before
-/// the 5 N preload is reached (0.004 d at IN-1 … 0.034 d at IN-9 with calibrated-coarse),
-/// and κ is counted from the preload.
-const LC_END_MARGIN: f64 = 0.08;
+/// the 5 N preload is reached (0.004 d at IN-1 … 0.034 d at IN-9 with the hollow
+/// calibrated-coarse; more than 0.08 d at IN-9/IN-10 with softer fitted skins of the pith
+/// fit), and κ is counted from the preload.
+const LC_END_MARGIN: f64 = 0.15;
 
 /// Build the LC scenario.
 pub fn build(o: &Options) -> Result<ScenarioFile> {

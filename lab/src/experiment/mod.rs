@@ -14,6 +14,7 @@
 //! | `rate` | per experiment | loading-rate factor: tool speed = real test speed × rate |
 //! | `mass` | 1 | density (mass) scaling factor (inertia only, not weight) |
 //! | `seed` | 0 | seed of packing and bond strengths |
+//! | `pith` | the set's `[model] section_b_pith` | `1`: Section B internodes get a pith core (ours, not the thesis: data/plant.toml `[structure.section_B_pith]`); `0`: hollow as in the thesis |
 //! | others | | experiment-specific (e.g. EC `sheet=steel|polyethylene`, `orientation=axial|radial`) |
 //!
 //! Quasi-static accelerations (`rate`, `mass`) are explicit in the name and reported by
@@ -30,7 +31,7 @@ pub mod tb;
 use std::collections::BTreeMap;
 
 use crate::error::{LabError, Result};
-use crate::plant::Resolution;
+use crate::plant::{ParameterSet, PlantData, Resolution};
 use crate::scenario::{OutputDef, ScenarioFile};
 
 /// Experiment names.
@@ -51,13 +52,15 @@ pub struct Options {
     pub mass: f64,
     /// Seed.
     pub seed: u64,
+    /// Section B pith on/off (None = the parameter set's `[model] section_b_pith`).
+    pub pith: Option<bool>,
     /// Experiment-specific options.
     pub extra: BTreeMap<String, String>,
 }
 
 impl Default for Options {
     fn default() -> Self {
-        Options { internode: 4, resolution: Resolution::Coarse, set: default_set(Resolution::Coarse).into(), rate: None, mass: 1.0, seed: 0, extra: BTreeMap::new() }
+        Options { internode: 4, resolution: Resolution::Coarse, set: default_set(Resolution::Coarse).into(), rate: None, mass: 1.0, seed: 0, pith: None, extra: BTreeMap::new() }
     }
 }
 
@@ -102,6 +105,13 @@ impl Options {
                     }
                     o.mass = m;
                 }
+                "pith" => {
+                    o.pith = Some(match v {
+                        "1" => true,
+                        "0" => false,
+                        _ => return Err(LabError::Invalid(format!("pith = '{v}' is not 0 or 1"))),
+                    })
+                }
                 "seed" => o.seed = v.parse().map_err(|_| LabError::Invalid(format!("seed '{v}' is not an integer")))?,
                 _ => {
                     o.extra.insert(k.to_string(), v.to_string());
@@ -112,6 +122,25 @@ impl Options {
             o.set = default_set(o.resolution).to_string();
         }
         Ok(o)
+    }
+
+    /// The plant to build: [`ParameterSet::plant`], with the Section B pith switched by
+    /// `pith` when given.
+    pub fn plant(&self, set: &ParameterSet) -> Result<PlantData> {
+        match self.pith {
+            None => set.plant(),
+            Some(true) => Ok(PlantData::load()?.with_section_b_pith()),
+            Some(false) => PlantData::load(),
+        }
+    }
+
+    /// `&pith=1` / `&pith=0` for the scenario name when the option was given, else "".
+    pub fn pith_suffix(&self) -> &'static str {
+        match self.pith {
+            None => "",
+            Some(true) => "&pith=1",
+            Some(false) => "&pith=0",
+        }
     }
 
     /// An experiment-specific option, with its allowed values and default.

@@ -68,7 +68,7 @@ impl Common {
     /// Load the data of experiment `section` with its real `speed_mm_per_min`.
     pub fn new(o: &Options, section: &str, default_rate: f64) -> Result<Common> {
         let set = ParameterSet::load(&o.set)?;
-        let plant = PlantData::load()?;
+        let plant = o.plant(&set)?;
         let app = apparatus()?;
         let rate = o.rate.unwrap_or(default_rate);
         let real_speed = number(&app, section, "speed_mm_per_min")? * 1e-3 / 60.0;
@@ -78,13 +78,14 @@ impl Common {
     /// The scenario name with every option.
     pub fn name(&self, exp: &str, o: &Options, extra: &str) -> String {
         format!(
-            "{exp}?internode={}&resolution={}&set={}&rate={}&mass={}&seed={}{extra}",
+            "{exp}?internode={}&resolution={}&set={}&rate={}&mass={}&seed={}{}{extra}",
             o.internode,
             o.resolution.name(),
             o.set,
             self.rate,
             o.mass,
-            o.seed
+            o.seed,
+            o.pith_suffix()
         )
     }
 

@@ -16,11 +16,16 @@
 //! Eq. 4.18 when the curve has passed its peak), `supports_force` (vertical force on the
 //! two supports, negative = down).
 
-use super::sc::{body, cylinder_touch, extent, standard_probes, Common, END_MARGIN, START_GAP};
+use super::sc::{body, cylinder_touch, extent, standard_probes, Common, START_GAP};
 use super::{number, Options};
 use crate::error::{LabError, Result};
 use crate::plant::internode_sample;
 use crate::scenario::{Meta, ScenarioFile, ShapeDef};
+
+/// The runs go this fraction of the stroke past it, so the work to the end of the stroke
+/// counted from the 2 N preload is inside the run: the thin, soft IN-10 of a fitted set bends
+/// more than 5 % of the stroke (1.5 mm) before it carries 2 N.
+const TB_END_MARGIN: f64 = 0.15;
 
 /// Default loading-rate factor of TB: 300 mm/min × 100 = 0.5 m/s. Quasi-static-ness depends
 /// on the set's stiffness (wave speed ∝ √E): on the coarse IN-4 with the reference set the
@@ -52,7 +57,7 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
     let z_sup = cylinder_touch(&seg, x_mid - 0.5 * span, r_sup, false).min(cylinder_touch(&seg, x_mid + 0.5 * span, r_sup, false));
     let z_tool = cylinder_touch(&seg, x_mid, r_tool, true) + START_GAP;
     let steel = c.set.steel()?.name;
-    let duration = (START_GAP + (1.0 + END_MARGIN) * stroke) / c.speed;
+    let duration = (START_GAP + (1.0 + TB_END_MARGIN) * stroke) / c.speed;
     let support = |dx: f64| ShapeDef::Cylinder { center: [dx, 0.0, 0.0], axis: [0.0, 1.0, 0.0], radius: r_sup, length: cyl };
     let meta = Meta {
         name: c.name("TB", o, ""),
@@ -67,7 +72,7 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
             span * 1e3,
             stroke * 1e3,
             START_GAP * 1e3,
-            END_MARGIN * stroke * 1e3,
+            TB_END_MARGIN * stroke * 1e3,
             c.accelerations(o)
         ),
         duration,

@@ -44,6 +44,8 @@ struct StructureRaw {
     section_a: SectionARaw,
     #[serde(rename = "section_B")]
     section_b: SectionBRaw,
+    #[serde(rename = "section_B_pith")]
+    section_b_pith: PithRaw,
     node: NodeStructureRaw,
 }
 
@@ -56,6 +58,12 @@ struct SectionARaw {
 #[derive(Deserialize)]
 struct SectionBRaw {
     skin_spheres_per_ring: usize,
+}
+
+#[derive(Deserialize)]
+struct PithRaw {
+    porosity: f64,
+    core_particle_d_over_skin_d: [f64; 2],
 }
 
 #[derive(Deserialize)]
@@ -125,12 +133,24 @@ pub struct Internode {
     pub skin_particle_diameter: f64,
     /// Skin particle count N_P^S.
     pub skin_count: usize,
-    /// Core particle diameter range (m), Section A only.
+    /// Core particle diameter range (m): Section A, and Section B with the pith
+    /// ([`PlantData::with_section_b_pith`]); `None` = hollow.
     pub core_diameter_range: Option<(f64, f64)>,
+    /// Core porosity (Section A 0.60; the pith's in Section B; unused when hollow).
+    pub core_porosity: f64,
     /// Core particle count N_P^C (0 in Section B).
     pub core_count: usize,
     /// Particle density ρ_P (kg/m³).
     pub density: f64,
+}
+
+/// The Section B pith (ours, not the thesis: data/plant.toml `[structure.section_B_pith]`).
+#[derive(Clone, Copy, Debug)]
+pub struct Pith {
+    /// Porosity of the packed core.
+    pub porosity: f64,
+    /// Core particle diameter range over the skin particle diameter.
+    pub diameter_over_skin: (f64, f64),
 }
 
 /// One node row of Table 5.1 (N-11 reuses the N-10 row, see plant.toml).
@@ -167,6 +187,9 @@ pub struct PlantData {
     pub section_b_ring: usize,
     /// Core porosity (0.60).
     pub core_porosity: f64,
+    /// The Section B pith (ours, `[structure.section_B_pith]`): porosity and core particle
+    /// diameter range over the skin particle diameter.
+    pub section_b_pith: Pith,
     /// Node outer ring, middle ring, centre (12, 6, 1).
     pub node_rings: (usize, usize, usize),
 }
@@ -214,6 +237,7 @@ impl PlantData {
                 skin_particle_diameter: r.skin_particle_d_mm * MM,
                 skin_count: r.skin_count,
                 core_diameter_range,
+                core_porosity: f.structure.section_a.core_porosity,
                 core_count: r.core_count,
                 density: r.density,
             });
@@ -234,6 +258,12 @@ impl PlantData {
                 density: r.density,
             });
         }
+        let pr = &f.structure.section_b_pith;
+        let [lo, hi] = pr.core_particle_d_over_skin_d;
+        if !(pr.porosity > 0.0 && pr.porosity < 1.0 && lo > 0.0 && lo <= hi && hi < 1.0) {
+            return bad(format!("structure.section_B_pith: porosity {} must be in (0, 1) and 0 < d ratio {lo} <= {hi} < 1", pr.porosity));
+        }
+        let pith = Pith { porosity: pr.porosity, diameter_over_skin: (lo, hi) };
         if internodes.len() != 10 || nodes.len() != 11 {
             return bad(format!("expected IN-1..IN-10 and N-1..N-11, found {} and {}", internodes.len(), nodes.len()));
         }
@@ -243,8 +273,22 @@ impl PlantData {
             section_a_ring: f.structure.section_a.skin_spheres_per_ring,
             section_b_ring: f.structure.section_b.skin_spheres_per_ring,
             core_porosity: f.structure.section_a.core_porosity,
+            section_b_pith: pith,
             node_rings: (n.outer_ring, n.middle_ring, n.centre),
         })
+    }
+
+    /// The plant with the Section B pith: every Section B internode gets a core of
+    /// [`section_b_pith`](Self::section_b_pith) (diameters × its Table 5.1 skin particle
+    /// diameter; the resolution scales them as in Section A).
+    pub fn with_section_b_pith(mut self) -> PlantData {
+        let pith = self.section_b_pith;
+        for r in self.internodes.iter_mut().filter(|r| r.section == Section::B) {
+            let d = r.skin_particle_diameter;
+            r.core_diameter_range = Some((pith.diameter_over_skin.0 * d, pith.diameter_over_skin.1 * d));
+            r.core_porosity = pith.porosity;
+        }
+        self
     }
 
     /// Internode IN-p (p = 1…10).
@@ -276,6 +320,19 @@ struct SetFile {
     bond_class: BTreeMap<String, BondRaw>,
     #[serde(default)]
     internode: BTreeMap<String, InternodeSetRaw>,
+    #[serde(default)]
+    model: ModelRaw,
+}
+
+/// `[model]`: switches of effects that are not in the thesis's model (all off by default).
+#[derive(Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ModelRaw {
+    #[serde(default)]
+    section_b_pith: bool,
+    #[serde(default)]
+    #[allow(dead_code)]
+    source: Option<String>,
 }
 
 #[derive(Clone, Deserialize)]
@@ -360,9 +417,9 @@ pub enum BondKind {
     SkinLongitudinal,
     /// P41–P42 (per internode).
     SkinTransversal,
-    /// P43–P43 (per internode, Section A).
+    /// P43–P43 (per internode, where there is a core).
     Core,
-    /// P43–P41/P42 (per internode, Section A).
+    /// P43–P41/P42 (per internode, where there is a core).
     SkinCore,
     /// Every bond of a node particle (one class for the plant).
     Node,
@@ -484,6 +541,19 @@ impl ParameterSet {
         Ok(ParameterSet { name: name.to_string(), eta: file.bond_fabric.contact_radius_multiplier, global_damping: file.numerics.global_damping, dt: file.numerics.dt, file })
     }
 
+    /// Whether the set models the Section B pith (`[model] section_b_pith`; off in the
+    /// thesis's sets).
+    pub fn section_b_pith(&self) -> bool {
+        self.file.model.section_b_pith
+    }
+
+    /// The plant this set describes: data/plant.toml, with the Section B pith if the set
+    /// asks for it. Experiments build from this, not from [`PlantData::load`].
+    pub fn plant(&self) -> Result<PlantData> {
+        let plant = PlantData::load()?;
+        Ok(if self.section_b_pith() { plant.with_section_b_pith() } else { plant })
+    }
+
     /// Names of the shipped sets.
     pub fn names() -> &'static [&'static str] {
         PARAMETER_SETS
@@ -523,7 +593,7 @@ impl ParameterSet {
         Ok(MaterialDef { name: skin_material_name(p), youngs_modulus: e, poisson_ratio: self.particle_poisson(base)?, density: plant.internode(p)?.density })
     }
 
-    /// Core particles (P?3) of IN-p (Section A).
+    /// Core particles (P?3) of IN-p (Section A, and Section B with the pith).
     pub fn core_material(&self, plant: &PlantData, p: usize) -> Result<MaterialDef> {
         Self::check_p(p)?;
         let base = self.raw_material("stalk_core");
@@ -566,11 +636,11 @@ impl ParameterSet {
         Ok(vec![self.steel()?, self.polyethylene()?, self.shank()?, self.ear()?])
     }
 
-    /// Everything internode p needs: skin, core (Section A), node below (N-p) and above
+    /// Everything internode p needs: skin, core (if it has one), node below (N-p) and above
     /// (N-(p+1)), then steel, polyethylene, shank, ear.
     pub fn materials(&self, plant: &PlantData, p: usize) -> Result<Vec<MaterialDef>> {
         let mut v = vec![self.skin_material(plant, p)?];
-        if plant.internode(p)?.section == Section::A {
+        if plant.internode(p)?.core_diameter_range.is_some() {
             v.push(self.core_material(plant, p)?);
         }
         v.push(self.node_material(plant, p)?);
@@ -650,10 +720,11 @@ impl ParameterSet {
     }
 
     /// The stalk classes of internode p: skin_longitudinal, skin_transversal, and for
-    /// Section A core and skin_core (suffixed `.IN-p`).
+    /// an internode with a core (Section A; Section B with the pith) core and skin_core
+    /// (suffixed `.IN-p`).
     pub fn internode_bond_classes(&self, plant: &PlantData, p: usize) -> Result<Vec<BondClassDef>> {
         let mut v = vec![self.bond_class(BondKind::SkinLongitudinal, p)?, self.bond_class(BondKind::SkinTransversal, p)?];
-        if plant.internode(p)?.section == Section::A {
+        if plant.internode(p)?.core_diameter_range.is_some() {
             v.push(self.bond_class(BondKind::Core, p)?);
             v.push(self.bond_class(BondKind::SkinCore, p)?);
         }

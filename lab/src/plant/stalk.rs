@@ -98,7 +98,7 @@ pub fn ring_factor(n: usize) -> f64 {
     1.0 + 1.0 / (PI / n as f64).sin()
 }
 
-/// Core of a Section A internode at a resolution.
+/// Core of an internode at a resolution (Section A; Section B with the pith).
 #[derive(Clone, Copy, Debug)]
 pub struct CoreGeometry {
     /// Diameter range (m), truncation of the Gaussian.
@@ -136,7 +136,7 @@ pub struct InternodeGeometry {
     pub length: f64,
     /// d_p of this resolution over d_p of the thesis resolution.
     pub scale: f64,
-    /// Section A only.
+    /// Section A, and Section B with the pith; `None` = hollow.
     pub core: Option<CoreGeometry>,
 }
 
@@ -155,7 +155,7 @@ pub fn internode_geometry(plant: &PlantData, res: Resolution, p: usize) -> Resul
         mean: 0.5 * (lo + hi) * scale,
         sd: (hi - lo) / 6.0 * scale,
         radius: ring_radius - 0.5 * d,
-        porosity: plant.core_porosity,
+        porosity: row.core_porosity,
     });
     Ok(InternodeGeometry { p, section: row.section, ring, particle_diameter: d, ring_radius, outer_diameter: 2.0 * ring_radius + d, layers, length: layers as f64 * d, scale, core })
 }
@@ -372,7 +372,7 @@ pub struct Part {
     pub particle_diameter: f64,
     /// Outer diameter (m).
     pub outer_diameter: f64,
-    /// Core packing (Section A internodes).
+    /// Core packing (internodes with a core).
     pub packing: Option<PackReport>,
 }
 
@@ -504,7 +504,7 @@ pub fn segment(set: &ParameterSet, plant: &PlantData, res: Resolution, from: (us
                 materials.push(set.node_material(plant, q)?);
                 rules.push(FormRule { types: [type_id(q, 0), type_id(q, 0)], class: BondKind::Node.class_name(q.min(10)) });
                 for &p in internodes_in.iter().filter(|&&p| p + 1 == q || p == q) {
-                    let ks: &[usize] = if layout.internodes[p - 1].section == Section::A { &[1, 2, 3] } else { &[1, 2] };
+                    let ks: &[usize] = if layout.internodes[p - 1].core.is_some() { &[1, 2, 3] } else { &[1, 2] };
                     for &k in ks {
                         rules.push(FormRule { types: [type_id(q, 0), type_id(p, k)], class: BondKind::Node.class_name(p) });
                     }

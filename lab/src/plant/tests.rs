@@ -140,6 +140,10 @@ fn node_layer_geometry() {
 }
 
 fn core_checks(seg: &StalkSegment, p: usize, expect_count: Option<usize>) {
+    core_checks_on(&PlantData::load().unwrap(), seg, p, expect_count)
+}
+
+fn core_checks_on(plant: &PlantData, seg: &StalkSegment, p: usize, expect_count: Option<usize>) {
     let part = seg.parts.iter().find(|x| x.kind == PartKind::Internode(p)).unwrap();
     let rep = part.packing.as_ref().unwrap();
     let porosity = 1.0 - rep.solid_fraction;
@@ -151,7 +155,7 @@ fn core_checks(seg: &StalkSegment, p: usize, expect_count: Option<usize>) {
         assert!(rel.abs() < 0.05, "core count {} vs {n}", part.core);
     }
     // Core spheres inside the core cylinder, clear of the skin.
-    let g = internode_geometry(&PlantData::load().unwrap(), seg.resolution, p).unwrap();
+    let g = internode_geometry(plant, seg.resolution, p).unwrap();
     let rc = g.core.unwrap().radius;
     for s in &seg.spheres[part.spheres.clone()] {
         if s.type_id % 10 == 3 {
@@ -172,6 +176,34 @@ fn coarse_core_in4() {
     let (set, plant) = setup("reference");
     let seg = internode_sample(&set, &plant, Resolution::Coarse, 4, None, 7).unwrap();
     core_checks(&seg, 4, None);
+}
+
+#[test]
+fn section_b_pith_is_a_switch() {
+    // The thesis's sets keep Section B hollow; the pith (ours, plant.toml
+    // [structure.section_B_pith]) gives IN-8 a core packed and bonded like Section A's.
+    for name in ["reference", "calibrated-thesis"] {
+        let set = ParameterSet::load(name).unwrap();
+        assert!(!set.section_b_pith());
+        assert!(set.plant().unwrap().internodes.iter().filter(|r| r.section == Section::B).all(|r| r.core_diameter_range.is_none()));
+    }
+    let (set, hollow) = setup("reference");
+    let plant = hollow.clone().with_section_b_pith();
+    let r8 = plant.internode(8).unwrap();
+    let (lo, hi) = r8.core_diameter_range.unwrap();
+    // IN-5's ratio 0.6/1.2 … 1.0/1.2 on IN-8's 1.5 mm skin particle.
+    assert!((lo - 0.75e-3).abs() < 1e-6 && (hi - 1.25e-3).abs() < 1e-6, "{lo} {hi}");
+    assert!(plant.internode(4).unwrap().core_diameter_range == hollow.internode(4).unwrap().core_diameter_range);
+    for res in [Resolution::Coarse, Resolution::Thesis] {
+        let seg = internode_sample(&set, &plant, res, 8, Some(0.02), 3).unwrap();
+        core_checks_on(&plant, &seg, 8, None);
+        let c = seg.census();
+        let (core, skin_core) = (c.count("core.IN-8"), c.count("skin_core.IN-8"));
+        assert!(core > 0 && skin_core > 0, "{res:?}: core {core} skin_core {skin_core}");
+        let empty = internode_sample(&set, &hollow, res, 8, Some(0.02), 3).unwrap();
+        assert_eq!(empty.parts[0].core, 0);
+        assert_eq!(empty.parts[0].skin, seg.parts[0].skin);
+    }
 }
 
 #[test]
