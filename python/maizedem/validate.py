@@ -118,10 +118,13 @@ def features(exp, p, run):
         s0, m = after_preload(s, f, PRELOAD["TB"])
         if s0 is not None:
             ss, ff = s0[m], f[m]
-            k = int(np.argmax(ff))
+            # the test's stroke counted from the preload; the run goes a margin past it
+            # (lab tb.rs TB_END_MARGIN) and a late rise there is not part of the test
+            inside = ss <= STROKE_TB_M
+            k = int(np.argmax(np.where(inside, ff, -np.inf)))
             out[("F_max", "N")] = float(ff[k])
             out[("DoP", "mm")] = float(ss[k] * 1e3)  # displacement of the peak (Eq. 4.20), after the preload
-            tail = ss >= 0.8 * min(STROKE_TB_M, ss[-1])
+            tail = inside & (ss >= 0.8 * min(STROKE_TB_M, ss[-1]))
             out[("F_ultimate", "N")] = float(ff[tail].mean())
             out[("work", "J")] = work_to(ss, ff, STROKE_TB_M)
     elif exp == "DC":
@@ -232,6 +235,28 @@ def summary_by_group(metrics):
     return {g: groups[g] for g in order + sorted(set(groups) - set(order)) if g in groups}
 
 
+def curve_shape(metrics):
+    """Shape indicators per internode, measured and simulated, from the metrics (ratios of
+    features, so the level of the curve drops out): SC fullness W / (F(κ = 0.75) · 0.75 d)
+    (d = Table 5.1 d_IN; 1/2 for a linear rise, small for a curve that carries little until it
+    stiffens late) and LC F_constant / F_max (how much the section carries after the skin
+    breaks). A shape error no scale factor can fix points at a missing effect (SPEC §8)."""
+    by = {(m["experiment"], m["internode"], m["quantity"]): m for m in metrics}
+    rows = []
+    for p in range(1, 11):
+        row = {"internode": p}
+        sc = [by.get(("SC", p, q)) for q in ("work", "F_kappa_0.75")]
+        if all(sc):
+            scale = 0.75 * measured.virtual_diameter_mm(p) * 1e-3
+            row["SC_fullness"] = [sc[0][k] / (sc[1][k] * scale) for k in ("measured", "simulated")]
+        lc = [by.get(("LC", p, q)) for q in ("F_constant", "F_max")]
+        if all(lc):
+            row["LC_constant_over_max"] = [lc[0][k] / lc[1][k] for k in ("measured", "simulated")]
+        if len(row) > 1:
+            rows.append(row)
+    return rows
+
+
 def model_effects(set_name):
     """Effects beyond the thesis's model that parameter set `set_name` switches on
     (its `[model]` table)."""
@@ -288,9 +313,10 @@ def main(argv=None):
     within = lambda tol: sum(abs(m["rel_error"]) <= tol for m in metrics)  # noqa: E731
     summary = {"n": n, "within_15pct": within(0.15), "within_30pct": within(0.30)}
     by_group = summary_by_group(metrics)
+    shape = curve_shape(metrics)
     effects = model_effects(args.set)
     report = {"options": {"set": args.set, "resolution": args.resolution, "fmu": str(path)},
-              "model_effects": effects, "metrics": metrics, "summary": summary, "summary_by_group": by_group, "failures": failures,
+              "model_effects": effects, "metrics": metrics, "summary": summary, "summary_by_group": by_group, "curve_shape": shape, "failures": failures,
               "runs": [{"spec": r["spec"], "seconds": round(r["seconds"], 1), "dt": r["dt"], "duration": r["duration"]}
                        for r in runs.values()],
               "wall_seconds": round(time.time() - t0, 1)}
@@ -307,6 +333,12 @@ def main(argv=None):
     for m in metrics:
         lines.append(f"| {m['experiment']} | {m['internode'] or '-'} | {m['quantity']} [{m['unit']}] | {m['measured']:.4g} | "
                      f"{m['simulated']:.4g} | {100 * m['rel_error']:+.1f} % | {m['source']} |")
+    lines += ["", "## Curve shape (measured / simulated)", "",
+              "SC fullness W / (F(κ = 0.75) · 0.75 d) and LC F_constant / F_max: ratios of features, so a scale "
+              "factor cannot change them; a shape error points at a missing effect.", "",
+              "| internode | SC fullness | LC F_constant / F_max |", "|---|---|---|"]
+    fmt2 = lambda v: f"{v[0]:.3f} / {v[1]:.3f}" if v else "-"  # noqa: E731
+    lines += [f"| IN-{r['internode']} | {fmt2(r.get('SC_fullness'))} | {fmt2(r.get('LC_constant_over_max'))} |" for r in shape]
     if failures:
         lines += ["", "## Runs that failed", ""] + [f"- `{f['spec']}`: {f['error']}" for f in failures]
     lines += ["", "## Runs", "", "| scenario | dt [s] | simulated time [s] | wall [s] |", "|---|---|---|---|"]

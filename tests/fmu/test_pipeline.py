@@ -140,6 +140,22 @@ def test_stored_point_needs_every_metric():
     assert calibrate.best_point([full, short, better]) is better
 
 
+def test_curve_shape_is_a_ratio_of_features():
+    # SC IN-4 (Table 5.1 d_IN 18.35 mm): W = 3 J, F = 2000 N measured; twice both simulated
+    # gives the same fullness; LC without F_max has no LC ratio
+    d = 18.35e-3
+    ms = [{"experiment": "SC", "internode": 4, "quantity": "work", "measured": 3.0, "simulated": 6.0},
+          {"experiment": "SC", "internode": 4, "quantity": "F_kappa_0.75", "measured": 2000.0, "simulated": 4000.0},
+          {"experiment": "LC", "internode": 8, "quantity": "F_constant", "measured": 60.0, "simulated": 10.0},
+          {"experiment": "LC", "internode": 8, "quantity": "F_max", "measured": 120.0, "simulated": 100.0},
+          {"experiment": "LC", "internode": 9, "quantity": "F_constant", "measured": 50.0, "simulated": 10.0}]
+    rows = {r["internode"]: r for r in validate.curve_shape(ms)}
+    assert set(rows) == {4, 8}
+    want = 3.0 / (2000.0 * 0.75 * d)
+    assert all(math.isclose(v, want, rel_tol=1e-9) for v in rows[4]["SC_fullness"])
+    assert rows[8]["LC_constant_over_max"] == [0.5, 0.1] and "SC_fullness" not in rows[8]
+
+
 def test_report_groups_count_each_metric_once_per_group():
     ms = [{"experiment": e, "internode": p, "rel_error": r}
           for e, p, r in [("SC", 1, 0.1), ("SC", 7, 0.2), ("TB", 7, -0.4), ("LC", 5, 0.16), ("EC", 0, 0.01), ("CB", 0, 2.0)]]
@@ -154,11 +170,13 @@ def test_report_groups_count_each_metric_once_per_group():
 
 def test_tb_features_of_a_known_curve():
     # piecewise-linear TB curve: 1 mm of free travel, a ramp to 150 N at 6 mm after contact,
-    # a linear drop to 90 N at 16 mm, then flat to the end of the 30 mm stroke
+    # a linear drop to 90 N at 16 mm, then flat to the end of the 30 mm stroke; past the
+    # stroke (the run's margin) a rise to 400 N that is not part of the test
     import numpy as np
-    s = np.linspace(0.0, 0.032, 3201)
+    s = np.linspace(0.0, 0.036, 3601)
     x = s - 0.001
-    f = np.interp(x, [-1.0, 0.0, 0.006, 0.016, 1.0], [0.0, 0.0, 150.0, 90.0, 90.0])
+    x_pre0 = 0.006 * validate.PRELOAD["TB"] / 150.0
+    f = np.interp(x, [-1.0, 0.0, 0.006, 0.016, x_pre0 + 0.0301, 0.035, 1.0], [0.0, 0.0, 150.0, 90.0, 90.0, 400.0, 400.0])
     feats = validate.features("TB", 4, {"curves": {"tool_displacement": s, "tool_force": f}, "spec": "TB?internode=4"})
     x_pre = 0.006 * validate.PRELOAD["TB"] / 150.0  # where the preload is reached
     assert abs(feats[("F_max", "N")] - 150.0) < 1e-9
