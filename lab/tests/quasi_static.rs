@@ -188,12 +188,13 @@ fn sc_work_is_rate_independent() {
     assert!(qf < 0.05 && qs < 0.05, "SC ends with kinetic energy / tool work = {qf:.3} (rate {rate}), {qs:.3} (rate {})", 0.5 * rate);
 }
 
-/// LC in Section B (hollow rings), whose force depends on the speed far more than Section
-/// A's (lc.rs): at its own default rate, halving it moves the constant-phase force
-/// (κ = 0.30–0.45) and the work to κ = 0.75 of IN-8 by < 5 %, both as means over three
-/// plants (seeds 0–2). Means, because a single hollow ring's collapse is path dependent: the
-/// work of one plant moves by 0.7–5.1 % between the two rates while the three plants differ by
-/// 2.8 % at one rate (~4 min of CPU, two runs at a time; 3.04 % and 1.02 % for the means).
+/// LC in Section B, whose force depends on the speed far more than Section A's (lc.rs): at
+/// its own default rate, halving it moves the constant-phase force (κ = 0.30–0.45) and the
+/// work to κ = 0.75 of IN-8 by < 5 %, both as means over three plants (seeds 0–2). Means,
+/// because a single ring's collapse is path dependent: with the hollow fit the work of one
+/// plant moved by 0.7–5.1 % between the two rates while the three plants differed by 2.8 % at
+/// one rate. With the shipped set (Section B pith): means 53.34 vs 53.03 N (0.58 %) and
+/// 0.5426 vs 0.5336 J (1.67 %); ~6.5 min, two runs at a time.
 #[test]
 fn lc_section_b_is_rate_independent() {
     let rate = experiment::lc::DEFAULT_RATE_SECTION_B;

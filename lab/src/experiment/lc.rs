@@ -37,8 +37,9 @@ pub const DEFAULT_RATE: f64 = 400.0;
 /// (IN-6: 1.000/0.907/0.853/0.814/0.795 J). 25 vs 12.5: IN-6 F_constant 53.4 vs 52.4 N (1.9 %),
 /// work 0.795 vs 0.788 J (0.9 %); IN-8 28.5 vs 28.3 N (0.5 %), 0.346 vs 0.344 J (0.6 %).
 /// Section B runs are cheap (IN-10 at 25: ~40 s). Those figures are of the hollow fit; with
-/// the Section B pith (the first pith fit, 5460fd7) IN-8 seed 0 at 25 vs 12.5 gives
-/// F_constant 54.56 vs 54.13 N (0.8 %), work 0.5573 vs 0.5414 J (2.9 %), at ~75 s per run.
+/// the Section B pith of the shipped set, IN-8 at 25 vs 12.5 (means of seeds 0–2,
+/// lab/tests/quasi_static.rs) gives F_constant 53.34 vs 53.03 N (0.58 %), work 0.5426 vs
+/// 0.5336 J (1.67 %), at 43–87 s per run.
 pub const DEFAULT_RATE_SECTION_B: f64 = 25.0;
 
 /// The runs go this fraction of d_IN past κ = 0.75: the edge sinks into the soft skin before
