@@ -164,6 +164,10 @@ pub struct Clump {
     pub member_count: u32,
     /// Motion mode (Free, Fixed or Prescribed).
     pub motion: Motion,
+    /// Σ normal stiffness (N/m) of its members' contacts in this step: each contact's
+    /// dashpot gets the share S_n,i / ΣS_n of the clump's mass (see `world::inertial`).
+    /// Scratch: recomputed before the contact forces of every step, so not in a snapshot.
+    pub contact_stiffness: f64,
 }
 
 impl Clump {
@@ -181,6 +185,7 @@ impl Clump {
         first_member: 0,
         member_count: 0,
         motion: Motion::Free,
+        contact_stiffness: 0.0,
     };
 
     /// World-frame inertia tensor (kg·m²), unscaled.

@@ -296,7 +296,10 @@ impl<S: Storage> World<S> {
             let c0 = -axes.column(0);
             axes.set_column(0, &c0);
         }
-        let orientation = Quat::from_matrix(&axes);
+        // Eigenvectors of a symmetric matrix are orthonormal to rounding, so read the rotation
+        // directly (Shepperd). `Quat::from_matrix` iterates to f64::EPSILON without a limit and
+        // never returned for the EC ear at some heights (near-equal transverse moments).
+        let orientation = Quat::new_normalize(Quat::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(axes)).into_inner());
         let sum_vol: f64 = radii.iter().map(|r| r * r * r).sum();
         let first = self.particles.len() as u32;
         let clump_index = self.clumps.len() as u32;
@@ -621,6 +624,7 @@ impl<S: Storage> World<S> {
         d.broken_this_step = 0;
         self.clear_forces();
         self.bond_forces(&mut d);
+        self.clump_contact_stiffness();
         self.contact_forces(&mut d);
         self.geometry_forces(&mut d);
         self.gather_clump_forces();
@@ -790,6 +794,50 @@ impl<S: Storage> World<S> {
         d.bonds_intact = intact;
     }
 
+    /// Stage 3, first: the total normal stiffness of each clump's contacts, by which the
+    /// contacts share the clump's mass (`inertial`). Only clump members are visited.
+    fn clump_contact_stiffness(&mut self) {
+        if self.clumps.is_empty() {
+            return;
+        }
+        let cs = self.clumps.as_mut_slice();
+        for c in cs.iter_mut() {
+            c.contact_stiffness = 0.0;
+        }
+        let ps = self.particles.as_slice();
+        for pair in self.pairs.as_slice() {
+            let (a, b) = (&ps[pair.i as usize], &ps[pair.j as usize]);
+            if a.motion != Motion::ClumpMember && b.motion != Motion::ClumpMember {
+                continue;
+            }
+            let reach = a.radius + b.radius;
+            let overlap = reach - (a.position - b.position).norm();
+            if overlap > 0.0 {
+                let props = &self.props[a.material as usize][b.material as usize];
+                let k_n = HertzMindlin.normal_stiffness(props, a.radius * b.radius / reach, overlap);
+                for p in [a, b] {
+                    if p.motion == Motion::ClumpMember {
+                        cs[p.clump as usize].contact_stiffness += k_n;
+                    }
+                }
+            }
+        }
+        let (bodies, shapes) = (self.bodies.as_slice(), self.shapes.as_slice());
+        for w in self.wall_pairs.as_slice() {
+            let a = &ps[w.particle as usize];
+            if a.motion != Motion::ClumpMember {
+                continue;
+            }
+            let sh = &shapes[w.shape as usize];
+            let body = &bodies[sh.body as usize];
+            let overlap = a.radius - proximity(&sh.shape, body, &a.position).distance;
+            if overlap > 0.0 {
+                let props = &self.props[a.material as usize][body.material as usize];
+                cs[a.clump as usize].contact_stiffness += HertzMindlin.normal_stiffness(props, a.radius, overlap);
+            }
+        }
+    }
+
     /// Stage 3a: particle–particle contacts (Hertz–Mindlin).
     fn contact_forces(&mut self, d: &mut Diagnostics) {
         let dt = self.config.dt;
@@ -818,21 +866,23 @@ impl<S: Storage> World<S> {
             let xc = b.position + n * lever_j;
             let va = a.velocity + a.angular_velocity.cross(&(xc - a.position));
             let vb = b.velocity + b.angular_velocity.cross(&(xc - b.position));
-            let (ma, ia) = inertial(a, cs, s);
-            let (mb, ib) = inertial(b, cs, s);
+            let props = &self.props[a.material as usize][b.material as usize];
+            let radius = a.radius * b.radius / reach;
+            let k_n = HertzMindlin.normal_stiffness(props, radius, overlap);
+            let (ma, ia) = inertial(a, cs, s, k_n);
+            let (mb, ib) = inertial(b, cs, s, k_n);
             let input = ContactInput {
                 normal: n,
                 overlap,
                 relative_velocity: va - vb,
                 relative_angular_velocity: a.angular_velocity - b.angular_velocity,
-                radius: a.radius * b.radius / reach,
+                radius,
                 mass: harmonic(ma, mb),
                 inertia: harmonic(ia, ib),
                 lever_i,
                 lever_j,
                 dt,
             };
-            let props = &self.props[a.material as usize][b.material as usize];
             let out = HertzMindlin.evaluate(props, &input, &mut pair.tangential);
             pair.touching = true;
             touching += 1;
@@ -877,7 +927,9 @@ impl<S: Storage> World<S> {
             }
             let xc = prox.point;
             let va = a.velocity + a.angular_velocity.cross(&(xc - a.position));
-            let (m, inertia) = inertial(a, cs, s);
+            let props = &self.props[a.material as usize][body.material as usize];
+            let k_n = HertzMindlin.normal_stiffness(props, a.radius, overlap);
+            let (m, inertia) = inertial(a, cs, s, k_n);
             let input = ContactInput {
                 normal: prox.normal,
                 overlap,
@@ -890,7 +942,6 @@ impl<S: Storage> World<S> {
                 lever_j: 0.0,
                 dt,
             };
-            let props = &self.props[a.material as usize][body.material as usize];
             let out = HertzMindlin.evaluate(props, &input, &mut w.tangential);
             w.touching = true;
             touching += 1;
@@ -1402,16 +1453,21 @@ fn damp(f: &Vec3, v: &Vec3, iota: f64) -> Vec3 {
     Vec3::new(c(f.x, v.x), c(f.y, v.y), c(f.z, v.z))
 }
 
-/// Mass and rotational inertia a contact on this particle moves (scaled); infinite when held.
+/// Mass and rotational inertia a contact of normal stiffness `k_n` on this particle moves
+/// (scaled); infinite when held. A clump member's contact gets the share k_n / ΣS_n of the
+/// clump's mass (ΣS_n: all its members' contacts this step, `clump_contact_stiffness`). With the whole mass at each,
+/// N contacts at once would damp √N times a single one of the same total stiffness, and a
+/// clump landing on several members would rebound lower than e (the EC radial drops).
 #[inline]
-fn inertial(p: &Particle, cs: &[Clump], s: f64) -> (f64, f64) {
+fn inertial(p: &Particle, cs: &[Clump], s: f64, k_n: f64) -> (f64, f64) {
     match p.motion {
         Motion::Free => (s * p.mass, s * p.inertia),
         Motion::ClumpMember => {
             let c = &cs[p.clump as usize];
             if c.motion == Motion::Free {
                 let imin = c.principal_inertia.x.min(c.principal_inertia.y).min(c.principal_inertia.z);
-                (s * c.mass, s * imin)
+                let share = if k_n > 0.0 { k_n / c.contact_stiffness.max(k_n) } else { 1.0 };
+                (s * c.mass * share, s * imin)
             } else {
                 (f64::INFINITY, f64::INFINITY)
             }

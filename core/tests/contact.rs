@@ -2,6 +2,7 @@
 //!
 //! e1  undamped Hertz impact (sphere–plane, sphere–sphere): peak force, contact time;
 //! e2  damped impact: coefficient of restitution vs the input e, and its speed independence;
+//! e3  a rigid clump landing flat on several members rebounds with e too;
 //! f1  sliding onset of a rigid tripod clump on an incline at tan θ = μ;
 //! f2  rolling friction (type A): deceleration (5/7) μ_r g of a sphere rolling without slip.
 
@@ -296,6 +297,48 @@ fn e2_restitution_matches_input_and_is_speed_independent() {
         assert!(rel(pair, model) < 1e-3, "e = {e}: sphere-sphere COR {pair} differs from the model {model}");
         assert!(spread < 0.01, "e = {e}: COR varies with impact speed by {spread}");
         assert!(worst < 0.05, "e = {e}: COR off the input by {worst}");
+    }
+}
+
+/// A rigid clump of `n` spheres in a row, flat, falling at `v` onto a steel plane: every
+/// member touches at once. Returns (COR, the single sphere's COR at the same e).
+fn flat_clump_impact(n: usize, e: f64, v: f64) -> (f64, f64) {
+    let dt = plane_hertz().t_c(v) / 2000.0;
+    let mut w = world(n, 0, WorldConfig { dt, ..Default::default() });
+    let g = w.add_material(grain()).unwrap();
+    let s = w.add_material(steel()).unwrap();
+    w.set_interaction(g, s, interaction(e, 0.5, 0.0)).unwrap();
+    let body = w.add_geometry_body(GeometryBody::at(Vec3::zeros(), s)).unwrap();
+    w.add_shape(body, Shape::Plane { point: Vec3::zeros(), normal: Vec3::z() }).unwrap();
+    let centres: Vec<Vec3> = (0..n).map(|k| Vec3::new(1.5 * R * k as f64, 0.0, R + 1e-5)).collect();
+    w.add_clump(&centres, &vec![R; n], g, 0, ClumpMass::Density(RHO), Motion::Free).unwrap();
+    w.set_clump_velocity(0, Vec3::new(0.0, 0.0, -v), Vec3::zeros()).unwrap();
+    let mut started = false;
+    for _ in 0..10_000_000u64 {
+        w.step().unwrap();
+        let touching = w.diagnostics().geometry_contacts > 0;
+        if touching {
+            started = true;
+        } else if started {
+            return (w.clumps()[0].velocity.z / v, plane_impact(v, e, dt).cor);
+        }
+    }
+    panic!("impact did not finish");
+}
+
+/// N members landing together act as one contact of N times the stiffness on the clump's
+/// mass: its COR must be e for any N. Each contact's dashpot therefore gets the share
+/// S_n,i / ΣS_n of the clump's mass; with the whole mass at every contact the damping is √N
+/// times too large (measured without the share: COR 0.158 for N = 2 at e = 0.3).
+#[test]
+fn e3_flat_clump_rebounds_with_e_whatever_its_member_count() {
+    for e in [0.3, 0.7] {
+        for n in [1, 2, 4] {
+            let (cor, single) = flat_clump_impact(n, e, 1.0);
+            println!("flat clump of {n}: e = {e}, COR {cor:.5} (single sphere {single:.5})");
+            assert!(rel(cor, single) < 2e-3, "N = {n}, e = {e}: COR {cor} vs {single}");
+            assert!(rel(cor, e) < 0.01, "N = {n}, e = {e}: COR {cor}");
+        }
     }
 }
 

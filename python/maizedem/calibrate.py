@@ -3,6 +3,7 @@ scipy, through the MaizeLab FMU (fmpy). Writes data/parameters/calibrated-coarse
 
     python -m maizedem.calibrate [--iterations 2] [--jobs 2] [--start SET.toml] [--pith]
                                  [--internodes 6,7,8,9,10]
+    python -m maizedem.calibrate --ec-only
 
 Why a calibration: the reference set (Tables 5.4, 5.5) was calibrated by the thesis for its
 own particles (IN-4 skin d_p 1.4 mm). The coarse skin ring is thicker (20 spheres, 2.5 mm at
@@ -44,7 +45,9 @@ How (a chord / fixed-Jacobian Gauss–Newton on logarithms):
     sensitivities of each internode updated by Broyden's rank-one secant rule from its
     realised steps, and moves each ln k by at most 2 (trust region).
 EC: scipy.optimize.least_squares over the restitution of each sheet with real runs (both
-orientations share one value per sheet, so one residual of the two can stay).
+orientations share one value per sheet, so one residual of the two can stay). `--ec-only`
+refits just these two values and rewrites their tables of the set in place (each table keeps
+its residuals and the command); a later `--start` fit carries them over.
 
 Every run is cached in out/calibration/runs.json (by scenario and overrides, for one FMU
 build), so an interrupted calibration resumes. Nothing physical is computed here: every number comes from
@@ -325,8 +328,10 @@ def fit_ec(fmu_path, jobs, cache):
             return np.log(np.array(sims) / np.array(meas))
 
         sol = least_squares(resid, [0.5], bounds=([0.05], [0.99]), diff_step=[0.02], xtol=1e-4)
-        out[sheet] = {"restitution": float(sol.x[0]), "log_residuals": sol.fun.tolist()}
-        print(f"EC {sheet}: restitution {sol.x[0]:.4f}, ln residuals {np.round(sol.fun, 4).tolist()}", flush=True)
+        x = float(f"{sol.x[0]:.4f}")  # the value stored; its residuals are re-asked (cached runs)
+        pct = [100 * (math.exp(r) - 1) for r in resid([x])]
+        out[sheet] = {"restitution": x, "residuals_pct": dict(zip(("axial", "radial"), pct))}
+        print(f"EC {sheet}: restitution {x:.4f}, bounce residuals (axial, radial) {pct[0]:+.2f} %, {pct[1]:+.2f} %", flush=True)
     return out
 
 
@@ -384,7 +389,7 @@ def previous_fit(path):
         k = t["fit"][f"IN-{p}"]["factors"]
         x[p] = [math.log(k[g]) if g in k else (sum(core_a) / len(core_a) if g == "core" and core_a else 0.0)
                 for g in groups(section(p))]
-    ec = {sheet: {"restitution": t["interaction"][key]["restitution"]}
+    ec = {sheet: {k: v for k, v in t["interaction"][key].items() if k in ("restitution", "residuals_pct", "command")}
           for sheet, key in (("steel", "ear_steel"), ("polyethylene", "ear_polyethylene")) if key in t["interaction"]}
     sh = t["bond_class"]["shank_ear"]
     if "fit_note" in sh:  # kept Table 5.5: carry the scan over
@@ -412,6 +417,35 @@ def fmt(v):
     if isinstance(v, list):
         return "[" + ", ".join(fmt(x) for x in v) + "]"
     return str(v)
+
+
+EC_TABLES = (("steel", "ear_steel"), ("polyethylene", "ear_polyethylene"))
+
+
+def ec_table(sheet, key, fit):
+    """The TOML lines of one fitted ear–sheet interaction."""
+    lines = [f"[interaction.{key}]",
+             f'source = "fitted: EC bounce heights on {sheet}, axial and radial (4.2.6), scipy least_squares"',
+             f"restitution = {fit['restitution']:.4f}", "static_friction = 0.9", "rolling_friction = 0.01"]
+    if "residuals_pct" in fit:
+        lines.append("residuals_pct = { " + ", ".join(f"{o} = {v:+.2f}" for o, v in fit["residuals_pct"].items()) + " }")
+    if "command" in fit:
+        lines.append(f"command = {fmt(fit['command'])}")
+    return lines
+
+
+def rewrite_ec(path, ec, command):
+    """Replace the [interaction.ear_*] tables of a fitted set in place (`--ec-only`): the
+    rest of the set, its fit and its header stay as they are."""
+    text = path.read_text()
+    for sheet, key in EC_TABLES:
+        head = f"[interaction.{key}]"
+        start = text.index(head)
+        end = text.find("\n[", start + 1)
+        end = len(text) if end < 0 else end + 1
+        text = text[:start] + "\n".join(ec_table(sheet, key, dict(ec[sheet], command=command))) + "\n\n" + text[end:].lstrip("\n")
+    path.write_text(text)
+    print(f"rewrote the EC tables of {path}")
 
 
 def write_set(factors, ec, ed, sens, history, command, best, first_tag="reference", chain=()):
@@ -450,11 +484,9 @@ def write_set(factors, ec, ed, sens, history, command, best, first_tag="referenc
         lines += ["[model]",
                   'source = "ours, not the thesis: the Section B pith of data/plant.toml [structure.section_B_pith] (python -m maizedem.calibrate --pith)"',
                   "section_b_pith = true", ""]
-    for sheet, key in (("steel", "ear_steel"), ("polyethylene", "ear_polyethylene")):
+    for sheet, key in EC_TABLES:
         if sheet in ec:
-            lines += [f"[interaction.{key}]",
-                      f'source = "fitted: EC bounce heights on {sheet}, axial and radial (4.2.6), scipy least_squares"',
-                      f"restitution = {ec[sheet]['restitution']:.4f}", "static_friction = 0.9", "rolling_friction = 0.01", ""]
+            lines += ec_table(sheet, key, ec[sheet]) + [""]
     for p in sorted(factors):
         k = {g: math.exp(x) for g, x in factors[p].items()}
         e_skin = k.get("skin_particles", 1.0) * REF["material"]["stalk_skin"]["youngs_modulus"]
@@ -516,6 +548,8 @@ def main(argv=None):
                     "its EC and ED results are kept")
     ap.add_argument("--pith", action="store_true", help="model the Section B pith (ours, not the thesis); implied by a start set with it")
     ap.add_argument("--internodes", default=None, help="fit only these (e.g. 6,7,8,9,10); the others keep the start set's factors")
+    ap.add_argument("--ec-only", action="store_true", help="refit only the ear-sheet restitutions (EC) and rewrite those "
+                    "tables of data/parameters/calibrated-coarse.toml in place")
     args = ap.parse_args(argv)
     global PITH
     PITH = args.pith or bool(args.start and start_has_pith(args.start))
@@ -534,6 +568,9 @@ def main(argv=None):
     cache_path.parent.mkdir(parents=True, exist_ok=True)
     path = pathlib.Path(args.fmu) if args.fmu else fmu.build()
     cache = Cache(cache_path, hashlib.sha256(path.read_bytes()).hexdigest())
+    if args.ec_only:
+        rewrite_ec(OUT_TOML, fit_ec(path, args.jobs, cache), command)
+        return 0
     internodes = list(range(1, 11))
     if args.start:
         x_start, ec, ed, chain = previous_fit(args.start)

@@ -141,8 +141,8 @@ def features(exp, p, run):
         spec = run["spec"]
         sheet = "steel" if "sheet=steel" in spec else "polyethylene"
         orient = "axial" if "orientation=axial" in spec else "radial"
-        v = float(c["rebound_speed"][-1])
-        out[(f"bounce_{sheet}_{orient}", "mm")] = 1e3 * v * v / (2 * G)
+        # the engine's running maximum of the centre of mass's rise over the first flight
+        out[(f"bounce_{sheet}_{orient}", "mm")] = 1e3 * float(c["bounce_height"][-1])
     return out
 
 

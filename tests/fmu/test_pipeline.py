@@ -101,6 +101,27 @@ def test_start_set_carries_its_factors_ec_and_ed(monkeypatch):
     assert chain[-1] == shipped["fit"]["command"] and all(c.startswith("python -m maizedem.calibrate") for c in chain)
 
 
+def test_ec_only_rewrites_just_the_ear_tables(tmp_path):
+    """`--ec-only` replaces the two [interaction.ear_*] tables in place; everything else stays,
+    and a later --start fit reads the values, residuals and command back."""
+    path = tmp_path / "set.toml"
+    path.write_text(calibrate.OUT_TOML.read_text())
+    fit = {"steel": {"restitution": 0.31234, "residuals_pct": {"axial": 1.5, "radial": -2.25}},
+           "polyethylene": {"restitution": 0.5, "residuals_pct": {"axial": 0.0, "radial": 3.0}}}
+    calibrate.rewrite_ec(path, fit, "python -m maizedem.calibrate --ec-only")
+    old, new = tomllib.loads(calibrate.OUT_TOML.read_text()), tomllib.loads(path.read_text())
+    assert new["interaction"]["ear_steel"]["restitution"] == 0.3123  # stored to 4 decimals
+    assert new["interaction"]["ear_polyethylene"]["residuals_pct"] == {"axial": 0.0, "radial": 3.0}
+    for key in ("ear_steel", "ear_polyethylene"):
+        assert new["interaction"][key]["command"] == "python -m maizedem.calibrate --ec-only"
+        old["interaction"].pop(key), new["interaction"].pop(key)
+    assert new == old
+    _, ec, _, _ = calibrate.previous_fit(path)
+    assert ec["steel"] == {"restitution": 0.3123, "residuals_pct": {"axial": 1.5, "radial": -2.25},
+                           "command": "python -m maizedem.calibrate --ec-only"}
+    assert "\n".join(calibrate.ec_table("steel", "ear_steel", ec["steel"])) in path.read_text()
+
+
 def test_pith_switches_the_runs_and_the_section_b_groups(monkeypatch, tmp_path):
     # Off: the thesis's hollow Section B (no pith option, no core group there).
     monkeypatch.setattr(calibrate, "PITH", False)

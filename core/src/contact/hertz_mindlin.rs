@@ -23,6 +23,12 @@ pub struct HertzMindlin;
 const DAMP: f64 = 1.825_741_858_350_553_7;
 
 impl ContactLaw for HertzMindlin {
+    /// S_n = 2 E* √(r* δ_n) (E.7).
+    #[inline]
+    fn normal_stiffness(&self, p: &PairProps, radius: f64, overlap: f64) -> f64 {
+        2.0 * p.e_star * sqrt(radius * overlap)
+    }
+
     #[inline]
     fn evaluate(&self, p: &PairProps, c: &ContactInput, tangential: &mut Vec3) -> ContactOutput {
         let n = c.normal;
@@ -30,7 +36,7 @@ impl ContactLaw for HertzMindlin {
         let sqrt_rd = sqrt(c.radius * d);
         // Normal (E.2, E.5, E.7).
         let f_spring = 4.0 / 3.0 * p.e_star * sqrt_rd * d;
-        let s_n = 2.0 * p.e_star * sqrt_rd;
+        let s_n = self.normal_stiffness(p, c.radius, d);
         let vn = c.relative_velocity.dot(&n); // < 0 approaching
         let c_n = -DAMP * p.beta * sqrt(s_n * c.mass); // ≥ 0 since β ≤ 0
         let f_normal = f_spring - c_n * vn;

@@ -103,4 +103,8 @@ pub trait ContactLaw {
     /// Forces for contact `c` with material-pair constants `p`; updates the stored
     /// tangential displacement `tangential`.
     fn evaluate(&self, p: &PairProps, c: &ContactInput, tangential: &mut Vec3) -> ContactOutput;
+
+    /// Normal stiffness dF_n/dδ_n (N/m) at overlap `overlap` and equivalent radius `radius`:
+    /// the world shares a clump's mass among its contacts by it.
+    fn normal_stiffness(&self, p: &PairProps, radius: f64, overlap: f64) -> f64;
 }

@@ -1,12 +1,19 @@
 //! EC — ear collision (3.5, 5.2.3, Eq. 3.16): the ear, one rigid clump of 23 spheres
 //! (Table 5.3, 214.6 g), dropped from H = 1 m (lowest point) onto a steel or polyethylene
-//! sheet, axially (butt end down) or radially (axis horizontal). CR = √(h/H).
+//! sheet, axially (butt end down) or radially (lying as it rests on a flat sheet: the axis
+//! ~1° tip down, `Ear::resting_axis`). CR = √(h/H).
 //!
-//! The free fall is not stepped: the ear starts 1 mm above the sheet with the speed of a
-//! 1 m fall, √(2 g (H − 1 mm)) (exact for a drag-free fall), and the run covers the impact
-//! and the start of the rebound. Probes: the vertical velocity of the ear, its running
-//! maximum (the rebound speed v_r just after the contact ends; gravity takes g·t_c ≈ 1e-5 m/s
-//! off it during the ms-long contact), and the bounce height h = v_r² / 2g.
+//! The free fall is not stepped: the ear starts touching the sheet with the speed of a 1 m
+//! fall, √(2 g H) (exact for a drag-free fall). The run then covers the impact and the whole
+//! first flight, √(2H/g) covers it for any CR ≤ 1, and the bounce height is what the camera
+//! measured (3.5: the marked centre of mass): the highest rise of the ear's centre of mass
+//! above where the impact began, a running maximum over every step.
+//!
+//! Why not the rebound speed: the Hertz–Mindlin dashpot is not clamped (it pulls at the end
+//! of a rebound, which is what makes CR = e), so the upward speed peaks *inside* the contact
+//! and falls before the ear leaves. Its running maximum is the clamped model's CR, 0.42 for
+//! e = 0.338 instead of 0.338. A radial drop may strike several times within a few ms (the
+//! ear rocks on its near-equal sphere radii), and the apex counts them all, as the camera did.
 
 use super::{apparatus, number, probe, Options};
 use crate::error::{LabError, Result};
@@ -23,18 +30,22 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
     let app = apparatus()?;
     let drop = number(&app, "EC", "drop_height_mm")? * 1e-3;
     let g = number(&app, "EC", "gravity_m_per_s2")?;
-    let gap = 1e-3;
-    let axis = if orientation == "axial" { [0.0, 0.0, 1.0] } else { [1.0, 0.0, 0.0] };
-    // Put the lowest point of the ear `gap` above the sheet (z = 0).
-    let z0 = gap - ear.lowest(axis);
-    let speed = (2.0 * g * (drop - gap)).sqrt();
+    // Radial: lying as it rests on the sheet. With the axis exactly horizontal the virtual ear
+    // lands on its widest sphere, 12 mm butt-side of its centre of mass, and rocks.
+    let axis = if orientation == "axial" { [0.0, 0.0, 1.0] } else { ear.resting_axis() };
+    // The lowest point of the ear on the sheet (z = 0), at the end of the fall.
+    let z0 = -ear.lowest(axis);
+    let speed = (2.0 * g * drop).sqrt();
+    // The first flight ends by 2·CR·√(2H/g); its apex comes by CR·√(2H/g) ≤ √(2H/g).
+    let duration = 1.05 * (2.0 * drop / g).sqrt();
     let ear_mat = set.ear()?;
     let sheet_mat = if sheet == "steel" { set.steel()? } else { set.polyethylene()? };
     let materials = vec![ear_mat.clone(), sheet_mat.clone()];
     let interactions = set.interactions_for(&materials)?;
     let mut outputs: Vec<OutputDef> = vec![
         OutputDef { clump: Some("ear".into()), quantity: "velocity".into(), component: Some("z".into()), ..probe("ear_velocity_z", "m/s", "vertical velocity of the ear") },
-        OutputDef { running_max: Some("ear_velocity_z".into()), ..probe("rebound_speed", "m/s", "largest upward speed after the impact") },
+        OutputDef { clump: Some("ear".into()), quantity: "displacement".into(), component: Some("z".into()), ..probe("ear_rise", "m", "height of the ear's centre of mass above where the impact began") },
+        OutputDef { running_max: Some("ear_rise".into()), ..probe("bounce_height", "m", "first bounce height h: the highest rise of the centre of mass (CR = √(h/H), Eq. 3.16)") },
         OutputDef { geometry: Some("sheet".into()), quantity: "force".into(), component: Some("z".into()), ..probe("sheet_force", "N", "force of the ear on the sheet") },
         OutputDef { running_max: Some("sheet_force".into()), ..probe("peak_force", "N", "largest impact force") },
     ];
@@ -48,7 +59,7 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
                 ear.mass * 1e3,
                 o.set
             ),
-            duration: 0.01,
+            duration,
             tool: None,
             tool_axis: None,
         },
@@ -91,4 +102,63 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
         checks: Vec::new(),
     })
     .map_err(|e: LabError| e)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Scenario;
+
+    /// Bounce height (m) of one drop and the ear–sheet restitution it used.
+    fn drop(sheet: &str, orientation: &str) -> (f64, f64) {
+        let f = build(&Options::parse(&format!("sheet={sheet}&orientation={orientation}")).unwrap()).unwrap();
+        let e = f.interactions.iter().find(|i| i.materials.contains(&f.materials[0].name) && i.materials.contains(&f.materials[1].name)).unwrap().restitution;
+        let mut run = Scenario::from_file(f.clone()).unwrap().build().unwrap();
+        run.advance_to(f.scenario.duration).unwrap();
+        (run.output(run.output_index("bounce_height").unwrap()).unwrap(), e)
+    }
+
+    #[test]
+    fn resting_axis_lies_on_two_spheres_either_side_of_the_centre_of_mass() {
+        let ear = Ear::load().unwrap();
+        let a = ear.resting_axis();
+        let cm = ear.centre_of_mass();
+        assert!((cm - 0.0770).abs() < 0.5e-3, "centre of mass {cm} m (plant.toml: 77.0 mm, derived)");
+        let tilt = (-a[2]).asin().to_degrees();
+        assert!(tilt > 0.5 && tilt < 2.0, "tilt {tilt}° (tip down)");
+        let low = ear.lowest(a);
+        let touching: Vec<f64> = ear.spheres.iter().filter(|&&(s, r)| a[2] * s - r < low + 1e-9).map(|&(s, _)| s).collect();
+        assert_eq!(touching.len(), 2, "spheres on the plane at {touching:?}");
+        assert!(touching[0] < cm && cm < touching[1], "{touching:?} around {cm}");
+    }
+
+    /// A butt-down drop is one central impact, so CR = e exactly in the model (core e2); the
+    /// bounce must be e²H. The old probe (the running maximum of the upward speed) gave
+    /// 180 mm for e = 0.338, H = 1 m, e²H = 114 mm.
+    #[test]
+    fn axial_bounce_is_e_squared_h() {
+        for sheet in ["steel", "polyethylene"] {
+            let (h, e) = drop(sheet, "axial");
+            let rel = h / (e * e) - 1.0;
+            eprintln!("{sheet} axial: h = {:.2} mm, e²H = {:.2} mm ({:+.2} %)", h * 1e3, e * e * 1e3, 100.0 * rel);
+            assert!(rel.abs() < 0.01, "{sheet}: h {h} vs e²H {} ({rel:+.4})", e * e);
+        }
+    }
+
+    /// The measured CR does not depend on the direction (4.2.6). The rigid clump shares its
+    /// mass among the contacts' dashpots and lands lying at rest, so a radial drop bounces
+    /// within 15 % of an axial one (shipped set: −7.6 % steel, −10.3 % polyethylene; the
+    /// measured radial bounce is 0 % / +4.9 %). At the old restitutions (0.338 / 0.663),
+    /// with the whole mass at each contact and the axis horizontal it was −40 % and −73 %;
+    /// with the share alone, −10 % and −39 % (the ear rocked on its widest sphere).
+    #[test]
+    fn radial_bounce_is_near_the_axial_one() {
+        for sheet in ["steel", "polyethylene"] {
+            let (axial, _) = drop(sheet, "axial");
+            let (radial, _) = drop(sheet, "radial");
+            let rel = radial / axial - 1.0;
+            eprintln!("{sheet}: axial {:.1} mm, radial {:.1} mm ({:+.1} %)", axial * 1e3, radial * 1e3, 100.0 * rel);
+            assert!(rel.abs() < 0.15, "{sheet}: radial {radial} vs axial {axial}");
+        }
+    }
 }

@@ -56,6 +56,42 @@ impl Ear {
     pub fn lowest(&self, axis: [f64; 3]) -> f64 {
         self.spheres.iter().map(|&(s, r)| axis[2] * s - r).fold(f64::INFINITY, f64::min)
     }
+
+    /// Centre of mass along the axis from the butt end (m), of the sphere union.
+    pub fn centre_of_mass(&self) -> f64 {
+        let centres: Vec<maizedem_core::math::Vec3> = self.spheres.iter().map(|&(s, _)| maizedem_core::math::Vec3::new(s, 0.0, 0.0)).collect();
+        let radii: Vec<f64> = self.spheres.iter().map(|&(_, r)| r).collect();
+        maizedem_core::body::union_mass_properties(&centres, &radii, 96).1.x
+    }
+
+    /// The axis (in the x–z plane, butt end at the origin side) of the ear lying at rest on a
+    /// horizontal plane: tilted until the two lowest spheres straddle the centre of mass. It
+    /// rolls over the convex hull of its profile from the widest sphere towards the centre of
+    /// mass; the tilt for Table 5.3 is ~1° tip down (resting on the spheres at 74 and 82 mm,
+    /// the centre of mass at 77 mm).
+    pub fn resting_axis(&self) -> [f64; 3] {
+        let cm = self.centre_of_mass();
+        let widest = (0..self.spheres.len()).fold(0, |k, i| if self.spheres[i].1 > self.spheres[k].1 { i } else { k });
+        let (mut pivot, mut sin_tilt) = (widest, 0.0);
+        // Tip down (sign +1) when the centre of mass lies tip-side of the pivot.
+        let side = if cm > self.spheres[widest].0 { 1.0 } else { -1.0 };
+        while side * (cm - self.spheres[pivot].0) > 0.0 {
+            let (sp, rp) = self.spheres[pivot];
+            // The next sphere to touch as the tilt grows: the least tilt at which it is as low
+            // as the pivot (s_j sinθ + r_j = s_p sinθ + r_p along the tilted vertical).
+            let next = (0..self.spheres.len())
+                .filter(|&j| side * (self.spheres[j].0 - sp) > 0.0)
+                .map(|j| (j, (rp - self.spheres[j].1) / (side * (self.spheres[j].0 - sp))))
+                .filter(|&(_, t)| t >= sin_tilt)
+                .min_by(|a, b| a.1.total_cmp(&b.1));
+            match next {
+                Some((j, t)) => (pivot, sin_tilt) = (j, t),
+                None => break,
+            }
+        }
+        let s = side * sin_tilt;
+        [(1.0 - s * s).sqrt(), 0.0, -s]
+    }
 }
 
 /// The shank: 10 spheres of d = 10.5 mm on the curve of Table 5.2.
