@@ -2,7 +2,7 @@
 scipy, through the MaizeLab FMU (fmpy). Writes data/parameters/calibrated-coarse.toml.
 
     python -m maizedem.calibrate [--iterations 2] [--jobs 2] [--start SET.toml] [--pith]
-                                 [--internodes 6,7,8,9,10]
+                                 [--internodes 6,7,8,9,10] [--neighbour-starts]
     python -m maizedem.calibrate --ec-only
 
 Why a calibration: the reference set (Tables 5.4, 5.5) was calibrated by the thesis for its
@@ -26,7 +26,9 @@ LC F_max, F_constant and work, TB F_max, F_ultimate, DoP (Eq. 4.20) and work, DC
 sensitivities are taken there, its EC and ED results are kept) instead of the reference
 set; the commands that made the start set are stored as `previous_commands`.
 `--internodes` fits only those internodes (the others keep the start set's factors; needs
-`--start`). `--pith` models the Section B pith (data/plant.toml [structure.section_B_pith];
+`--start`). `--neighbour-starts` (with `--start`) first runs each fitted internode also at its
+same-section neighbours' factors and starts from the best of these points (most metrics, then
+least squared log error), which is then its `factors_start`. `--pith` models the Section B pith (data/plant.toml [structure.section_B_pith];
 not the thesis's model): every run gets `pith=1`, Section B fits the core group too (starting
 from the geometric mean of the start set's Section A core factors where the start set has no
 Section B core), and the set says `[model] section_b_pith = true`. A start set with the pith
@@ -265,6 +267,22 @@ def homogeneity(row):
 
 def cost(point):
     return sum(math.log(s / m) ** 2 for s, m in point.values() if s > 0 and m > 0)
+
+
+START_FROM = {}  # internode → which factors its fit started from, when --neighbour-starts chose
+
+
+def neighbour_starts(p, x_start):
+    """[(q, x_q)]: the start factors of p's neighbours in the same section (`--neighbour-starts`;
+    their groups are p's). A fit that ends in a poor local point is often next to a
+    neighbour's good one: the measured features vary smoothly along the stalk."""
+    return [(q, x_start[q]) for q in (p - 1, p + 1) if q in x_start and section(q) == section(p) and x_start[q] != x_start[p]]
+
+
+def point_score(point):
+    """'n15/n30 of n' of a point's metrics."""
+    errs = [abs(s / m - 1) for s, m in point[1].values()]
+    return f"{sum(e <= 0.15 for e in errs)}/{sum(e <= 0.30 for e in errs)} of {len(errs)}"
 
 
 def best_point(points):
@@ -528,6 +546,8 @@ def write_set(factors, ec, ed, sens, history, command, best, first_tag="referenc
         lines.append("factors = { " + ", ".join(f"{g} = {toml_float(math.exp(x))}" for g, x in factors[p].items()) + " }")
         if first_tag == "start":  # the point the fit started from (the previous set), to reproduce it
             lines.append("factors_start = { " + ", ".join(f"{g} = {toml_float(math.exp(x))}" for g, x in zip(groups(section(p)), history[p][0][0])) + " }")
+            if p in START_FROM:
+                lines.append(f"start_from = {fmt(START_FROM[p])}")
         for it, (x, h) in enumerate(history[p]):
             res = ", ".join(f'"{e}.{q}" = {100 * (s / m - 1):+.1f}' for (e, q, u), (s, m) in sorted(h.items()))
             tag = (first_tag if it == 0 else f"iteration_{it - 1}") + ("_stored" if h is best[p][1] else "")
@@ -548,6 +568,8 @@ def main(argv=None):
                     "its EC and ED results are kept")
     ap.add_argument("--pith", action="store_true", help="model the Section B pith (ours, not the thesis); implied by a start set with it")
     ap.add_argument("--internodes", default=None, help="fit only these (e.g. 6,7,8,9,10); the others keep the start set's factors")
+    ap.add_argument("--neighbour-starts", action="store_true", help="with --start: each fitted internode also tries "
+                    "its same-section neighbours' factors and starts from the best of them")
     ap.add_argument("--ec-only", action="store_true", help="refit only the ear-sheet restitutions (EC) and rewrite those "
                     "tables of data/parameters/calibrated-coarse.toml in place")
     args = ap.parse_args(argv)
@@ -555,6 +577,8 @@ def main(argv=None):
     PITH = args.pith or bool(args.start and start_has_pith(args.start))
     if args.internodes and not args.start:
         raise SystemExit("--internodes needs --start (the set the other internodes keep)")
+    if args.neighbour_starts and not args.start:
+        raise SystemExit("--neighbour-starts needs --start (the neighbours' factors come from it)")
     fitted = sorted({int(v.strip().removeprefix("IN-")) for v in args.internodes.split(",")}) if args.internodes else list(range(1, 11))
     if not set(fitted) <= set(range(1, 11)):
         raise SystemExit(f"--internodes {args.internodes}: internodes are 1…10")
@@ -603,6 +627,19 @@ def main(argv=None):
 
     # history[p] = [(x, {key: (simulated, measured)})], the first at the start (reference) set
     history = {p: [(x_start[p], measured_point(p, collect(cache, realise(p, x_start[p]))))] for p in internodes}
+    if args.neighbour_starts:
+        print("3c. neighbour starts", flush=True)
+        tries = {p: neighbour_starts(p, x_start) for p in fitted}
+        run_all(path, args.jobs, cache, [r for p in fitted for _, x in tries[p] for r in realise(p, x)])
+        for p in fitted:
+            points = [history[p][0]] + [(x, measured_point(p, collect(cache, realise(p, x)))) for _, x in tries[p]]
+            chosen = best_point(points)
+            names = ["own"] + [f"IN-{q}" for q, _ in tries[p]]
+            print(f"  IN-{p}: " + ", ".join(f"{n} {point_score(h)}" for n, h in zip(names, points))
+                  + f" -> starts from {names[points.index(chosen)]}", flush=True)
+            history[p][0] = chosen
+            START_FROM[p] = f"{names[points.index(chosen)]} (--neighbour-starts: " + ", ".join(
+                f"{n} {point_score(h)}" for n, h in zip(names, points)) + ")"
     local = {p: sens[section(p)] for p in fitted}  # per internode, Broyden-updated
     for it in range(args.iterations + 1):
         print(f"4.{it} fit and realise", flush=True)

@@ -101,6 +101,17 @@ def test_start_set_carries_its_factors_ec_and_ed(monkeypatch):
     assert chain[-1] == shipped["fit"]["command"] and all(c.startswith("python -m maizedem.calibrate") for c in chain)
 
 
+def test_neighbour_starts_stay_in_the_section():
+    x = {p: [0.1 * p] * 5 for p in range(1, 11)}
+    assert [q for q, _ in calibrate.neighbour_starts(6, x)] == [7]  # IN-5 is Section A
+    assert [q for q, _ in calibrate.neighbour_starts(5, x)] == [4]
+    assert [q for q, _ in calibrate.neighbour_starts(8, x)] == [7, 9]
+    assert [q for q, _ in calibrate.neighbour_starts(10, x)] == [9]
+    x[9] = list(x[8])  # the same factors are not tried twice
+    assert [q for q, _ in calibrate.neighbour_starts(8, x)] == [7]
+    assert calibrate.point_score((None, {"a": (1.1, 1.0), "b": (1.2, 1.0), "c": (2.0, 1.0)})) == "1/2 of 3"
+
+
 def test_ec_only_rewrites_just_the_ear_tables(tmp_path):
     """`--ec-only` replaces the two [interaction.ear_*] tables in place; everything else stays,
     and a later --start fit reads the values, residuals and command back."""
