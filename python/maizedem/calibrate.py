@@ -27,8 +27,9 @@ sensitivities are taken there, its EC and ED results are kept) instead of the re
 set; the commands that made the start set are stored as `previous_commands`.
 `--internodes` fits only those internodes (the others keep the start set's factors; needs
 `--start`). `--neighbour-starts` (with `--start`) first runs each fitted internode also at its
-same-section neighbours' factors and starts from the best of these points (most metrics, then
-least squared log error), which is then its `factors_start`. `--pith` models the Section B pith (data/plant.toml [structure.section_B_pith];
+same-section neighbours' factors and starts from the best of these points (`best_point`: most
+metrics, then most within 30 %, within 15 %, then least squared log error), which is then its
+`factors_start`. `--pith` models the Section B pith (data/plant.toml [structure.section_B_pith];
 not the thesis's model): every run gets `pith=1`, Section B fits the core group too (starting
 from the geometric mean of the start set's Section A core factors where the start set has no
 Section B core), and the set says `[model] section_b_pith = true`. A start set with the pith
@@ -286,9 +287,14 @@ def point_score(point):
 
 
 def best_point(points):
-    """The point (x, {key: (simulated, measured)}) with the most metrics, then the least
-    squared log error."""
-    return min(points, key=lambda h: (-len(h[1]), cost(h[1])))
+    """The point (x, {key: (simulated, measured)}) with the most metrics, then the most within
+    30 % (the thesis's acceptance criterion), then within 15 %, then the least squared log
+    error. By the error sum alone one metric far off (a TB peak found late on a flat curve,
+    DoP +400 %) outweighs several at +100 %: IN-6 at IN-7's factors, 6/8 of 9 within 15/30 %,
+    lost to its own point, 2/3 of 9."""
+    def within(h, tol):
+        return sum(abs(s / m - 1) <= tol for s, m in h[1].values())
+    return min(points, key=lambda h: (-len(h[1]), -within(h, 0.30), -within(h, 0.15), cost(h[1])))
 
 
 def fit_internode(p, point, x_point, sens, step=2.0):
@@ -651,9 +657,10 @@ def main(argv=None):
         errs = [abs(s / m - 1) for p in fitted for (s, m) in history[p][-1][1].values()]
         print(f"  iteration {it}: {len(errs)} metrics, {sum(e <= 0.15 for e in errs)} within 15 %, "
               f"{sum(e <= 0.30 for e in errs)} within 30 %", flush=True)
-    # The stored point of each internode: the realised iterate with the least squared log error
-    # among those with the most metrics (a run that ends early drops a metric, which must not
-    # pass for a better fit); a start set is itself a candidate, the reference set is not.
+    # The stored point of each internode: the realised iterate that `best_point` ranks first
+    # (most metrics: a run that ends early drops a metric, which must not pass for a better
+    # fit; then most within 30 %, 15 %, then the error sum); a start set is itself a
+    # candidate, the reference set is not.
     first = 0 if args.start else 1
     best = {p: best_point(history[p][first:]) for p in internodes}
     factors = {p: dict(zip(groups(section(p)), best[p][0])) for p in internodes}

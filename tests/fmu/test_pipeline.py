@@ -170,6 +170,11 @@ def test_stored_point_needs_every_metric():
     better = ([2.0], {("SC", "F", "N"): (1.1, 1.0), ("SC", "W", "J"): (0.9, 1.0)})
     assert calibrate.best_point([short, full]) is full
     assert calibrate.best_point([full, short, better]) is better
+    # then the count within 30 %: one metric far off does not outweigh several at +100 %
+    mostly_good = ([3.0], {("SC", "F", "N"): (1.05, 1.0), ("SC", "W", "J"): (5.0, 1.0), ("LC", "F", "N"): (1.1, 1.0)})
+    all_double = ([4.0], {("SC", "F", "N"): (2.0, 1.0), ("SC", "W", "J"): (2.0, 1.0), ("LC", "F", "N"): (2.0, 1.0)})
+    assert calibrate.cost(mostly_good[1]) > calibrate.cost(all_double[1])
+    assert calibrate.best_point([all_double, mostly_good]) is mostly_good
 
 
 def test_curve_shape_is_a_ratio_of_features():
