@@ -794,8 +794,8 @@ impl<S: Storage> World<S> {
         d.bonds_intact = intact;
     }
 
-    /// Stage 3, first: the total normal stiffness of each clump's contacts, by which the
-    /// contacts share the clump's mass (`inertial`). Only clump members are visited.
+    /// Stage 3 (before the contact forces): the total normal stiffness of each clump's
+    /// contacts, by which they share the clump's mass (`inertial`). Only clump members count.
     fn clump_contact_stiffness(&mut self) {
         if self.clumps.is_empty() {
             return;
@@ -868,7 +868,8 @@ impl<S: Storage> World<S> {
             let vb = b.velocity + b.angular_velocity.cross(&(xc - b.position));
             let props = &self.props[a.material as usize][b.material as usize];
             let radius = a.radius * b.radius / reach;
-            let k_n = HertzMindlin.normal_stiffness(props, radius, overlap);
+            // Only a clump member's mass depends on it (`inertial`).
+            let k_n = if a.motion == Motion::ClumpMember || b.motion == Motion::ClumpMember { HertzMindlin.normal_stiffness(props, radius, overlap) } else { 0.0 };
             let (ma, ia) = inertial(a, cs, s, k_n);
             let (mb, ib) = inertial(b, cs, s, k_n);
             let input = ContactInput {
@@ -928,7 +929,7 @@ impl<S: Storage> World<S> {
             let xc = prox.point;
             let va = a.velocity + a.angular_velocity.cross(&(xc - a.position));
             let props = &self.props[a.material as usize][body.material as usize];
-            let k_n = HertzMindlin.normal_stiffness(props, a.radius, overlap);
+            let k_n = if a.motion == Motion::ClumpMember { HertzMindlin.normal_stiffness(props, a.radius, overlap) } else { 0.0 };
             let (m, inertia) = inertial(a, cs, s, k_n);
             let input = ContactInput {
                 normal: prox.normal,
@@ -1455,9 +1456,10 @@ fn damp(f: &Vec3, v: &Vec3, iota: f64) -> Vec3 {
 
 /// Mass and rotational inertia a contact of normal stiffness `k_n` on this particle moves
 /// (scaled); infinite when held. A clump member's contact gets the share k_n / ΣS_n of the
-/// clump's mass (ΣS_n: all its members' contacts this step, `clump_contact_stiffness`). With the whole mass at each,
-/// N contacts at once would damp √N times a single one of the same total stiffness, and a
-/// clump landing on several members would rebound lower than e (the EC radial drops).
+/// clump's mass (ΣS_n: all its members' contacts this step, `clump_contact_stiffness`).
+/// With the whole mass at each, N contacts at once would damp √N times a single one of the
+/// same total stiffness, and a clump landing on several members would rebound lower than e
+/// (the EC radial drops).
 #[inline]
 fn inertial(p: &Particle, cs: &[Clump], s: f64, k_n: f64) -> (f64, f64) {
     match p.motion {

@@ -25,7 +25,6 @@ import numpy as np
 
 from . import fmu, measured
 
-G = 9.81
 PRELOAD = {"SC": 2.0, "LC": 5.0, "TB": 2.0, "CB": 2.0}
 STROKE_TB_M = 0.030
 
