@@ -280,10 +280,14 @@ def neighbour_starts(p, x_start):
     return [(q, x_start[q]) for q in (p - 1, p + 1) if q in x_start and section(q) == section(p) and x_start[q] != x_start[p]]
 
 
+def within(point, tol):
+    """How many of a point's metrics are within `tol` (relative) of the measurement."""
+    return sum(abs(s / m - 1) <= tol for s, m in point[1].values())
+
+
 def point_score(point):
     """'n15/n30 of n' of a point's metrics."""
-    errs = [abs(s / m - 1) for s, m in point[1].values()]
-    return f"{sum(e <= 0.15 for e in errs)}/{sum(e <= 0.30 for e in errs)} of {len(errs)}"
+    return f"{within(point, 0.15)}/{within(point, 0.30)} of {len(point[1])}"
 
 
 def best_point(points):
@@ -292,8 +296,6 @@ def best_point(points):
     error. By the error sum alone one metric far off (a TB peak found late on a flat curve,
     DoP +400 %) outweighs several at +100 %: IN-6 at IN-7's factors, 6/8 of 9 within 15/30 %,
     lost to its own point, 2/3 of 9."""
-    def within(h, tol):
-        return sum(abs(s / m - 1) <= tol for s, m in h[1].values())
     return min(points, key=lambda h: (-len(h[1]), -within(h, 0.30), -within(h, 0.15), cost(h[1])))
 
 
