@@ -135,7 +135,7 @@ fn main() {
     let config = WorldConfig { dt: DT, gravity: Vec3::new(0.0, 0.0, -9.81), skin: SKIN, ..Default::default() };
     let mut w = World::new(WorldBuffers::with_capacity(&cap), config).expect("world");
     let mat = w.add_material(Material { youngs_modulus: E_P, poisson_ratio: NU_P, density: RHO }).unwrap();
-    w.set_interaction(mat, mat, Interaction { restitution: 1.0, static_friction: MU, rolling_friction: 0.0 }).unwrap();
+    w.set_interaction(mat, mat, Interaction { restitution: 1.0, static_friction: MU, rolling_friction: 0.0, modulus_scale: 1.0 }).unwrap();
     let class = w.add_bond_class(BondClass::elastic(E_B, NU_B)).unwrap();
     let bond_list: Vec<(u32, u32, u16)> = bond_list.into_iter().map(|(a, b, _)| (a, b, class)).collect();
     for (i, p) in positions.iter().enumerate() {

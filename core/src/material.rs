@@ -33,12 +33,16 @@ pub struct Interaction {
     pub static_friction: f64,
     /// Coefficient of rolling friction μ_r (-) (EDEM type A constant directional torque).
     pub rolling_friction: f64,
+    /// Factor on the pair's contact moduli E* and G* (-), 1 = from the two materials. A
+    /// pair can then be stiffer or softer than the bulk moduli give, e.g. a rind indented by a
+    /// steel tool vs the same rind crushed against itself, without a second material.
+    pub modulus_scale: f64,
 }
 
 impl Default for Interaction {
-    /// e = 0.5, μ = 0.5, μ_r = 0: a neutral default; real runs set every pair they use.
+    /// e = 0.5, μ = 0.5, μ_r = 0, moduli from the materials: a neutral default; real runs set every pair they use.
     fn default() -> Self {
-        Interaction { restitution: 0.5, static_friction: 0.5, rolling_friction: 0.0 }
+        Interaction { restitution: 0.5, static_friction: 0.5, rolling_friction: 0.0, modulus_scale: 1.0 }
     }
 }
 
@@ -58,7 +62,8 @@ pub struct PairProps {
 }
 
 impl PairProps {
-    /// Constants for materials `a`, `b` with interaction `i`.
+    /// Constants for materials `a`, `b` with interaction `i` (E* and G* times its
+    /// `modulus_scale`).
     ///
     /// G*: the thesis prints E.12 as 1/G* = (1−ν²)/G + ..., which looks like a copy of E.3;
     /// we use Mindlin's (2−ν)/G form, which EDEM and the Hertz–Mindlin literature use.
@@ -69,8 +74,8 @@ impl PairProps {
         let g_star =
             1.0 / ((2.0 - a.poisson_ratio) / a.shear_modulus() + (2.0 - b.poisson_ratio) / b.shear_modulus());
         PairProps {
-            e_star,
-            g_star,
+            e_star: e_star * i.modulus_scale,
+            g_star: g_star * i.modulus_scale,
             beta: damping_beta(i.restitution),
             friction: i.static_friction,
             rolling_friction: i.rolling_friction,

@@ -206,6 +206,9 @@ impl<S: Storage> World<S> {
         if !(i.rolling_friction >= 0.0 && i.rolling_friction.is_finite()) {
             return Err(Error::InvalidParameter { name: "interaction.rolling_friction", value: i.rolling_friction });
         }
+        if !(i.modulus_scale > 0.0 && i.modulus_scale.is_finite()) {
+            return Err(Error::InvalidParameter { name: "interaction.modulus_scale", value: i.modulus_scale });
+        }
         self.interactions[a][b] = i;
         self.interactions[b][a] = i;
         self.refresh_props(a, b);

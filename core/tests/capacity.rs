@@ -41,7 +41,7 @@ fn column(cap_contacts: usize) -> OwnedWorld {
     let mut w = World::new(WorldBuffers::with_capacity(&cap), WorldConfig { dt: 2e-7, ..Default::default() }).unwrap();
     let m = w.add_material(material(1e8, 0.3, 1000.0)).unwrap();
     let steel = w.add_material(material(2e11, 0.3, 7850.0)).unwrap();
-    w.set_interaction(m, steel, Interaction { restitution: 0.5, static_friction: 0.5, rolling_friction: 0.01 }).unwrap();
+    w.set_interaction(m, steel, Interaction { restitution: 0.5, static_friction: 0.5, rolling_friction: 0.01, modulus_scale: 1.0 }).unwrap();
     let c = w
         .add_bond_class(BondClass { tensile_strength: 1e5, shear_strength: 1e5, strength_cov: [0.2; 3], damping: 0.3, ..BondClass::elastic(1e8, 0.3) })
         .unwrap();

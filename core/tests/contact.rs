@@ -79,7 +79,7 @@ struct Impact {
 }
 
 fn interaction(e: f64, mu: f64, mu_r: f64) -> Interaction {
-    Interaction { restitution: e, static_friction: mu, rolling_friction: mu_r }
+    Interaction { restitution: e, static_friction: mu, rolling_friction: mu_r, modulus_scale: 1.0 }
 }
 
 /// Step until a contact has begun and ended; `probe` gives (in contact per the diagnostics,
@@ -128,10 +128,15 @@ fn run_impact(w: &mut OwnedWorld, v: f64, probe: impl Fn(&OwnedWorld) -> (bool, 
 
 /// A sphere of radius R flying at `v` onto a steel plane z = 0; no gravity.
 fn plane_impact(v: f64, e: f64, dt: f64) -> Impact {
+    plane_impact_scaled(v, e, dt, 1.0)
+}
+
+/// [`plane_impact`] with the pair's contact moduli times `modulus_scale`.
+fn plane_impact_scaled(v: f64, e: f64, dt: f64, modulus_scale: f64) -> Impact {
     let mut w = world(1, 0, WorldConfig { dt, ..Default::default() });
     let g = w.add_material(grain()).unwrap();
     let s = w.add_material(steel()).unwrap();
-    w.set_interaction(g, s, interaction(e, 0.5, 0.0)).unwrap();
+    w.set_interaction(g, s, Interaction { modulus_scale, ..interaction(e, 0.5, 0.0) }).unwrap();
     let body = w.add_geometry_body(GeometryBody::at(Vec3::zeros(), s)).unwrap();
     w.add_shape(body, Shape::Plane { point: Vec3::zeros(), normal: Vec3::z() }).unwrap();
     let gap = 1e-5;
@@ -214,6 +219,25 @@ fn e1_undamped_hertz_impact_sphere_sphere() {
     assert!(et < 0.02, "contact duration off by {et}");
     assert!(rel(sim.reaction_max, sim.f_max) < 1e-12, "forces on the two spheres differ");
     assert!((sim.cor - 1.0).abs() < 1e-3, "undamped impact lost energy: COR {}", sim.cor);
+}
+
+/// A pair's `modulus_scale` k is Hertz with E* → k E*: peak force ∝ k^(2/5), duration
+/// ∝ k^(-2/5); it is refused unless finite and positive.
+#[test]
+fn e4_modulus_scale_is_hertz_with_a_scaled_e_star() {
+    let (v, k) = (1.0, 8.0);
+    let h = Hertz { e: k * e_star(&grain(), &steel()), ..plane_hertz() };
+    let sim = plane_impact_scaled(v, 1.0, h.t_c(v) / 2000.0, k);
+    let (ef, et) = report_hertz("sphere-plane, modulus_scale 8", &h, v, &sim);
+    assert!(ef < 0.02, "peak force off by {ef}");
+    assert!(et < 0.02, "contact duration off by {et}");
+    let base = plane_impact(v, 1.0, plane_hertz().t_c(v) / 2000.0);
+    assert!(rel(sim.f_max / base.f_max, k.powf(0.4)) < 0.02, "F_max ratio {} vs k^0.4 = {}", sim.f_max / base.f_max, k.powf(0.4));
+    let mut w = world(1, 0, WorldConfig::default());
+    let g = w.add_material(grain()).unwrap();
+    for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        assert!(w.set_interaction(g, g, Interaction { modulus_scale: bad, ..interaction(0.5, 0.5, 0.0) }).is_err(), "modulus_scale {bad} accepted");
+    }
 }
 
 /// Coefficient of restitution of the continuous E.5–E.7 model, by RK4 on its dimensionless

@@ -77,8 +77,8 @@ fn busy_world(seed: u64) -> OwnedWorld {
     };
     let mut w = lattice(4, class, seed);
     let steel = w.add_material(material(2e11, 0.3, 7850.0)).unwrap();
-    w.set_interaction(0, steel, Interaction { restitution: 0.5, static_friction: 0.5, rolling_friction: 0.01 }).unwrap();
-    w.set_interaction(0, 0, Interaction { restitution: 0.3, static_friction: 0.3, rolling_friction: 0.01 }).unwrap();
+    w.set_interaction(0, steel, Interaction { restitution: 0.5, static_friction: 0.5, rolling_friction: 0.01, modulus_scale: 1.0 }).unwrap();
+    w.set_interaction(0, 0, Interaction { restitution: 0.3, static_friction: 0.3, rolling_friction: 0.01, modulus_scale: 1.0 }).unwrap();
     let floor = w.add_geometry_body(GeometryBody::at(Vec3::new(0.0, 0.0, -1.2 * R), steel)).unwrap();
     w.add_shape(floor, Shape::Plane { point: Vec3::zeros(), normal: Vec3::z() }).unwrap();
     w.set_gravity(Vec3::new(0.0, 0.0, -9.81e3)).unwrap();

@@ -278,7 +278,7 @@ impl Run {
         }
         for i in &f.interactions {
             let (a, b) = (names.material(&i.materials[0])?, names.material(&i.materials[1])?);
-            w.set_interaction(a, b, Interaction { restitution: i.restitution, static_friction: i.static_friction, rolling_friction: i.rolling_friction })
+            w.set_interaction(a, b, Interaction { restitution: i.restitution, static_friction: i.static_friction, rolling_friction: i.rolling_friction, modulus_scale: i.modulus_scale })
                 .map_err(|e| invalid(format!("interaction {:?}: {e}", i.materials)))?;
         }
         for c in &f.bond_classes {

@@ -168,6 +168,13 @@ pub struct InteractionDef {
     /// Rolling friction μ_r (-).
     #[serde(default)]
     pub rolling_friction: f64,
+    /// Factor on the pair's contact moduli E*, G* (-); 1 (default) = from the materials.
+    #[serde(default = "unit_scale")]
+    pub modulus_scale: f64,
+}
+
+fn unit_scale() -> f64 {
+    1.0
 }
 
 /// A strength: a number (Pa) or "inf" (that failure mode is off).
@@ -794,6 +801,7 @@ impl Scenario {
             p(format!("{base}.restitution"), i.restitution, "1", "coefficient of restitution");
             p(format!("{base}.static_friction"), i.static_friction, "1", "static friction");
             p(format!("{base}.rolling_friction"), i.rolling_friction, "1", "rolling friction");
+            p(format!("{base}.modulus_scale"), i.modulus_scale, "1", "factor on the contact moduli E*, G*");
         }
         for c in &f.bond_classes {
             let b = format!("bond_class.{}", c.name);
@@ -876,6 +884,7 @@ impl Scenario {
                         "restitution" => i.restitution = value,
                         "static_friction" => i.static_friction = value,
                         "rolling_friction" => i.rolling_friction = value,
+                        "modulus_scale" => i.modulus_scale = value,
                         _ => return Err(unknown()),
                     }
                 }

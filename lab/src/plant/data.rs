@@ -398,6 +398,10 @@ struct InternodeSetRaw {
     skin_particle_youngs_modulus: Option<f64>,
     #[serde(default)]
     core_particle_youngs_modulus: Option<f64>,
+    /// Factor on E*, G* of the skin particles' contacts with geometry (tools, plates,
+    /// supports): absent = 1.
+    #[serde(default)]
+    skin_geometry_modulus_scale: Option<f64>,
     #[serde(default)]
     skin_longitudinal: Option<BondRaw>,
     #[serde(default)]
@@ -677,11 +681,20 @@ impl ParameterSet {
                     (Ear, Polyethylene) | (Polyethylene, Ear) => ep,
                     _ => continue,
                 };
+                // a skin–geometry pair may carry its internode's contact-modulus factor
+                let skin = [&materials[i].name, &materials[j].name].into_iter().find_map(|n| n.strip_prefix("skin.IN-")?.parse::<usize>().ok());
+                let modulus_scale = match (skin, roles[i], roles[j]) {
+                    (Some(p), Particle, Steel | Polyethylene) | (Some(p), Steel | Polyethylene, Particle) => {
+                        self.over(p).and_then(|o| o.skin_geometry_modulus_scale).unwrap_or(1.0)
+                    }
+                    _ => 1.0,
+                };
                 out.push(InteractionDef {
                     materials: [materials[i].name.clone(), materials[j].name.clone()],
                     restitution: raw.restitution,
                     static_friction: raw.static_friction,
                     rolling_friction: raw.rolling_friction,
+                    modulus_scale,
                 });
             }
         }
@@ -740,5 +753,28 @@ impl ParameterSet {
             v.push(self.bond_class(k, p)?);
         }
         Ok(v)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `skin_geometry_modulus_scale` of an internode reaches its skin–steel and skin–PE pairs
+    /// and nothing else; absent, every pair has 1.
+    #[test]
+    fn skin_geometry_modulus_scale_reaches_only_the_skin_geometry_pairs() {
+        let mut set = ParameterSet::load("calibrated-coarse").unwrap();
+        let plant = set.plant().unwrap();
+        assert!(set.interactions(&plant, 4).unwrap().iter().all(|i| i.modulus_scale == 1.0));
+        set.file.internode.get_mut("IN-4").unwrap().skin_geometry_modulus_scale = Some(10.0);
+        let inter = set.interactions(&plant, 4).unwrap();
+        for i in &inter {
+            let skin = i.materials.iter().any(|m| m == "skin.IN-4");
+            let geometry = i.materials.iter().any(|m| m == "steel" || m == "polyethylene");
+            let want = if skin && geometry { 10.0 } else { 1.0 };
+            assert_eq!(i.modulus_scale, want, "{:?}", i.materials);
+        }
+        assert_eq!(inter.iter().filter(|i| i.modulus_scale == 10.0).count(), 2, "skin–steel and skin–PE");
     }
 }

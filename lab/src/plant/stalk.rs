@@ -896,8 +896,11 @@ impl StalkSegment {
     pub fn merge_identical_materials(&mut self) -> usize {
         let mut rename: Vec<(String, String)> = Vec::new();
         let mut kept: Vec<MaterialDef> = Vec::new();
+        // A material in a pair with its own contact-modulus factor keeps its name: the merge
+        // below keeps one interaction per renamed pair, which would lose the factor.
+        let scaled = |name: &str| self.interactions.iter().any(|i| i.modulus_scale != 1.0 && i.materials.iter().any(|n| n == name));
         for m in &self.materials {
-            match kept.iter().find(|k| k.youngs_modulus == m.youngs_modulus && k.poisson_ratio == m.poisson_ratio && k.density == m.density) {
+            match kept.iter().find(|k| k.youngs_modulus == m.youngs_modulus && k.poisson_ratio == m.poisson_ratio && k.density == m.density && !scaled(&k.name) && !scaled(&m.name)) {
                 Some(k) => rename.push((m.name.clone(), k.name.clone())),
                 None => kept.push(m.clone()),
             }
