@@ -3,8 +3,8 @@
 //!
 //! The variable list of an FMU is static while the scenario is a runtime String parameter,
 //! so the scenario's own inputs and probes are mapped, in their order, onto fixed slots
-//! `input_1..input_8` and `probe_1..probe_8` (and its bond classes onto
-//! `broken_bonds_class_1..8`); the String calculated parameters `input_names`, `probe_names`,
+//! `input_1..input_8` and `probe_1..probe_16` (and its bond classes onto
+//! `broken_bonds_class_1..32`); the String calculated parameters `input_names`, `probe_names`,
 //! `class_names` name the mapping and `checks` gives the analytic answers of verification
 //! scenarios as `variable=expected:tolerance;...` (absolute tolerance).
 //!
@@ -29,8 +29,12 @@ use crate::fmi2::spec::{
 };
 use crate::fmi2::types::Status;
 
-/// Number of input, probe and bond-class slots.
-pub const SLOTS: usize = 8;
+/// Number of input slots (the snapshot keeps which were set in one byte).
+pub const INPUT_SLOTS: usize = 8;
+/// Number of probe slots (ED has 15 probes).
+pub const PROBE_SLOTS: usize = 16;
+/// Number of bond-class slots (CB's six internodes and seven nodes have 25 classes).
+pub const CLASS_SLOTS: usize = 32;
 /// Default scenario.
 pub const DEFAULT_SCENARIO: &str = "cantilever";
 /// Default bound on sub-steps per communication step.
@@ -156,7 +160,7 @@ macro_rules! probe {
 
 /// The variable table: the one source of truth of modelDescription.xml, the documentation
 /// and the value-reference dispatch. Sorted by value reference.
-pub static VARIABLES: [Variable<Slot>; 56] = [
+pub static VARIABLES: [Variable<Slot>; 88] = [
     var("scenario", 0, T::String, C::Parameter, V::Fixed, EX, Start::String(DEFAULT_SCENARIO), None,
         "built-in scenario name (cantilever, cantilever_stubby, axial_bar, torsion_bar, tensile_break, hertz_impact, incline, rigid_rotation) or path to a scenario .toml file", Slot::Scenario),
     var("overrides", 1, T::String, C::Parameter, V::Fixed, EX, Start::String(""),
@@ -209,6 +213,30 @@ pub static VARIABLES: [Variable<Slot>; 56] = [
     class!("broken_bonds_class_6", 315, 5),
     class!("broken_bonds_class_7", 316, 6),
     class!("broken_bonds_class_8", 317, 7),
+    class!("broken_bonds_class_9", 318, 8),
+    class!("broken_bonds_class_10", 319, 9),
+    class!("broken_bonds_class_11", 320, 10),
+    class!("broken_bonds_class_12", 321, 11),
+    class!("broken_bonds_class_13", 322, 12),
+    class!("broken_bonds_class_14", 323, 13),
+    class!("broken_bonds_class_15", 324, 14),
+    class!("broken_bonds_class_16", 325, 15),
+    class!("broken_bonds_class_17", 326, 16),
+    class!("broken_bonds_class_18", 327, 17),
+    class!("broken_bonds_class_19", 328, 18),
+    class!("broken_bonds_class_20", 329, 19),
+    class!("broken_bonds_class_21", 330, 20),
+    class!("broken_bonds_class_22", 331, 21),
+    class!("broken_bonds_class_23", 332, 22),
+    class!("broken_bonds_class_24", 333, 23),
+    class!("broken_bonds_class_25", 334, 24),
+    class!("broken_bonds_class_26", 335, 25),
+    class!("broken_bonds_class_27", 336, 26),
+    class!("broken_bonds_class_28", 337, 27),
+    class!("broken_bonds_class_29", 338, 28),
+    class!("broken_bonds_class_30", 339, 29),
+    class!("broken_bonds_class_31", 340, 30),
+    class!("broken_bonds_class_32", 341, 31),
     probe!("probe_1", 400, 0),
     probe!("probe_2", 401, 1),
     probe!("probe_3", 402, 2),
@@ -217,16 +245,24 @@ pub static VARIABLES: [Variable<Slot>; 56] = [
     probe!("probe_6", 405, 5),
     probe!("probe_7", 406, 6),
     probe!("probe_8", 407, 7),
+    probe!("probe_9", 408, 8),
+    probe!("probe_10", 409, 9),
+    probe!("probe_11", 410, 10),
+    probe!("probe_12", 411, 11),
+    probe!("probe_13", 412, 12),
+    probe!("probe_14", 413, 13),
+    probe!("probe_15", 414, 14),
+    probe!("probe_16", 415, 15),
     var("duration", 500, T::Real, C::CalculatedParameter, V::Fixed, CA, Start::None, Some("s"),
         "the scenario's suggested run length (the checks hold at this time)", Slot::Duration),
     var("dt_used", 501, T::Real, C::CalculatedParameter, V::Fixed, CA, Start::None, Some("s"),
         "the internal time step actually used (sub-steps are h/n <= dt_used)", Slot::DtUsed),
     var("input_count", 510, T::Integer, C::CalculatedParameter, V::Fixed, CA, Start::None, None,
-        "number of inputs of the scenario (only the first 8 are exposed)", Slot::InputCount),
+        "number of inputs of the scenario (only the first 8 are exposed, as input_1..input_8)", Slot::InputCount),
     var("probe_count", 511, T::Integer, C::CalculatedParameter, V::Fixed, CA, Start::None, None,
-        "number of probes of the scenario (only the first 8 are exposed)", Slot::ProbeCount),
+        "number of probes of the scenario (only the first 16 are exposed, as probe_1..probe_16)", Slot::ProbeCount),
     var("class_count", 512, T::Integer, C::CalculatedParameter, V::Fixed, CA, Start::None, None,
-        "number of bond classes of the scenario (only the first 8 are exposed)", Slot::ClassCount),
+        "number of bond classes of the scenario (only the first 32 are exposed, as broken_bonds_class_1..32)", Slot::ClassCount),
     var("particle_count", 513, T::Integer, C::CalculatedParameter, V::Fixed, CA, Start::None, None,
         "number of particles (spheres, clump members included) of the run: the POINTS count of the VTK files", Slot::ParticleCount),
     var("bond_count", 514, T::Integer, C::CalculatedParameter, V::Fixed, CA, Start::None, None,
@@ -278,8 +314,8 @@ struct Built {
     n_inputs: usize,
     std_real: [Option<usize>; STD_REAL.len()],
     std_int: [Option<usize>; STD_INT.len()],
-    classes: [Option<usize>; SLOTS],
-    probes: [Option<usize>; SLOTS],
+    classes: [Option<usize>; CLASS_SLOTS],
+    probes: [Option<usize>; PROBE_SLOTS],
     duration: f64,
     counts: [i32; 3],
     texts: [CString; N_TEXT],
@@ -290,8 +326,8 @@ pub struct MaizeLab {
     p: Params,
     scenario_c: CString,
     overrides_c: CString,
-    inputs: [f64; SLOTS],
-    input_set: [bool; SLOTS],
+    inputs: [f64; INPUT_SLOTS],
+    input_set: [bool; INPUT_SLOTS],
     built: Option<Built>,
     /// Parameters changed since `built` was made.
     dirty: bool,
@@ -361,7 +397,7 @@ fn parse_overrides(text: &str) -> Result<Vec<(String, f64)>, Failure> {
     Ok(out)
 }
 
-fn build(p: &Params, inputs: &mut [f64; SLOTS], set: &[bool; SLOTS], log: &Logger) -> Result<(Built, Status), Failure> {
+fn build(p: &Params, inputs: &mut [f64; INPUT_SLOTS], set: &[bool; INPUT_SLOTS], log: &Logger) -> Result<(Built, Status), Failure> {
     let mut sc = Scenario::load(&p.scenario).map_err(|e| core_failure(&format!("scenario '{}'", p.scenario), e))?;
     let name = sc.name().to_string();
     if p.seed >= 0 {
@@ -386,8 +422,8 @@ fn build(p: &Params, inputs: &mut [f64; SLOTS], set: &[bool; SLOTS], log: &Logge
 
     let in_specs = sc.inputs();
     let outs = sc.outputs();
-    let n_inputs = in_specs.len().min(SLOTS);
-    for (i, spec) in in_specs.iter().take(SLOTS).enumerate() {
+    let n_inputs = in_specs.len().min(INPUT_SLOTS);
+    for (i, spec) in in_specs.iter().take(INPUT_SLOTS).enumerate() {
         if set[i] {
             run.set_input(i, inputs[i]).map_err(|e| core_failure(&format!("input_{} ({})", i + 1, spec.name), e))?;
         } else {
@@ -407,25 +443,25 @@ fn build(p: &Params, inputs: &mut [f64; SLOTS], set: &[bool; SLOTS], log: &Logge
     let mut class_names = Vec::new();
     let mut probe_names = Vec::new();
     let mut probe_units = Vec::new();
-    let mut classes = [None; SLOTS];
-    let mut probes = [None; SLOTS];
+    let mut classes = [None; CLASS_SLOTS];
+    let mut probes = [None; PROBE_SLOTS];
     for o in &outs {
         if let Some(c) = o.name.strip_prefix("broken_bonds.") {
-            if class_names.len() < SLOTS {
+            if class_names.len() < CLASS_SLOTS {
                 classes[class_names.len()] = run.output_index(&o.name);
             }
             class_names.push(c.to_string());
         } else if !standard(&o.name) {
-            if probe_names.len() < SLOTS {
+            if probe_names.len() < PROBE_SLOTS {
                 probes[probe_names.len()] = run.output_index(&o.name);
                 probe_units.push(o.unit.clone());
             }
             probe_names.push(o.name.clone());
         }
     }
-    for (what, n) in [("inputs", in_specs.len()), ("probes", probe_names.len()), ("bond classes", class_names.len())] {
-        if n > SLOTS {
-            log.warning(format_args!("scenario '{name}' has {n} {what}; only the first {SLOTS} are exposed"));
+    for (what, n, slots) in [("inputs", in_specs.len(), INPUT_SLOTS), ("probes", probe_names.len(), PROBE_SLOTS), ("bond classes", class_names.len(), CLASS_SLOTS)] {
+        if n > slots {
+            log.warning(format_args!("scenario '{name}' has {n} {what}; only the first {slots} are exposed"));
             status = Status::Warning;
         }
     }
@@ -434,11 +470,11 @@ fn build(p: &Params, inputs: &mut [f64; SLOTS], set: &[bool; SLOTS], log: &Logge
             return f.to_string();
         }
         if let Some(c) = lab.strip_prefix("broken_bonds.") {
-            if let Some(k) = class_names.iter().take(SLOTS).position(|x| x == c) {
+            if let Some(k) = class_names.iter().take(CLASS_SLOTS).position(|x| x == c) {
                 return format!("broken_bonds_class_{}", k + 1);
             }
         }
-        if let Some(k) = probe_names.iter().take(SLOTS).position(|x| x == lab) {
+        if let Some(k) = probe_names.iter().take(PROBE_SLOTS).position(|x| x == lab) {
             return format!("probe_{}", k + 1);
         }
         format!("lab:{lab}")
@@ -451,11 +487,11 @@ fn build(p: &Params, inputs: &mut [f64; SLOTS], set: &[bool; SLOTS], log: &Logge
         })
         .collect();
     let texts = [
-        cstring(&in_specs.iter().take(SLOTS).map(|s| s.name.as_str()).collect::<Vec<_>>().join(";")),
-        cstring(&in_specs.iter().take(SLOTS).map(|s| s.unit.as_str()).collect::<Vec<_>>().join(";")),
-        cstring(&probe_names.iter().take(SLOTS).cloned().collect::<Vec<_>>().join(";")),
+        cstring(&in_specs.iter().take(INPUT_SLOTS).map(|s| s.name.as_str()).collect::<Vec<_>>().join(";")),
+        cstring(&in_specs.iter().take(INPUT_SLOTS).map(|s| s.unit.as_str()).collect::<Vec<_>>().join(";")),
+        cstring(&probe_names.iter().take(PROBE_SLOTS).cloned().collect::<Vec<_>>().join(";")),
         cstring(&probe_units.join(";")),
-        cstring(&class_names.iter().take(SLOTS).cloned().collect::<Vec<_>>().join(";")),
+        cstring(&class_names.iter().take(CLASS_SLOTS).cloned().collect::<Vec<_>>().join(";")),
         cstring(&checks_text.join(";")),
         cstring(&name),
     ];
@@ -550,8 +586,8 @@ impl Model for MaizeLab {
             scenario_c: cstring(&p.scenario),
             overrides_c: cstring(&p.overrides),
             p,
-            inputs: [0.0; SLOTS],
-            input_set: [false; SLOTS],
+            inputs: [0.0; INPUT_SLOTS],
+            input_set: [false; INPUT_SLOTS],
             built: None,
             dirty: true,
             vtk: Vtk::default(),
@@ -829,12 +865,12 @@ impl Model for MaizeLab {
         let seed = i32::from_le_bytes(take(4)?.try_into().unwrap());
         let max_substeps = i32::from_le_bytes(take(4)?.try_into().unwrap());
         let dt = f64::from_le_bytes(take(8)?.try_into().unwrap());
-        let mut inputs = [0.0; SLOTS];
+        let mut inputs = [0.0; INPUT_SLOTS];
         for x in inputs.iter_mut() {
             *x = f64::from_le_bytes(take(8)?.try_into().unwrap());
         }
         let mask = take(1)?[0];
-        let mut input_set = [false; SLOTS];
+        let mut input_set = [false; INPUT_SLOTS];
         for (i, s) in input_set.iter_mut().enumerate() {
             *s = mask & (1 << i) != 0;
         }

@@ -62,8 +62,8 @@ state stepFailed (roll back with fmi2SetFMUstate, or terminate).</li>
 <li><code>input_1..input_8</code>: the scenario's inputs in their order (<code>input_names</code>, <code>input_units</code>).
 An input not set before fmi2ExitInitializationMode takes the scenario's start value. Unused slots are ignored.
 Setting an input to the value it already has is not re-applied (velocity inputs act as one-shot kinematic changes).</li>
-<li><code>probe_1..probe_8</code>: the scenario's probes in their order (<code>probe_names</code>, <code>probe_units</code>);
-<code>broken_bonds_class_1..8</code>: its bond classes (<code>class_names</code>). Unused slots read 0.</li>
+<li><code>probe_1..probe_16</code>: the scenario's probes in their order (<code>probe_names</code>, <code>probe_units</code>);
+<code>broken_bonds_class_1..32</code>: its bond classes (<code>class_names</code>). Unused slots read 0.</li>
 <li><code>checks</code>: the analytic answers of a verification scenario at <i>t</i> = <code>duration</code>, as
 <code>variable=expected:tolerance;...</code> with FMU variable names and an absolute tolerance.</li>
 </ul>

@@ -194,6 +194,23 @@ def test_overrides_and_seed_parameters(make, vr):
     assert b.getInteger([vr["seed"]]) == [7]
 
 
+@pytest.mark.parametrize("scenario,count,names,slot", [
+    ("ED?set=calibrated-coarse", "probe_count", "probe_names", "probe_{}"),  # 15 probes
+    ("CB?set=calibrated-coarse", "class_count", "class_names", "broken_bonds_class_{}"),  # 25 classes
+])
+def test_every_probe_and_class_of_the_experiments_has_a_slot(scenario, count, names, slot, make, vr):
+    inst = make()
+    inst.setupExperiment(startTime=0.0)
+    inst.setString([vr["scenario"]], [scenario])
+    inst.enterInitializationMode()
+    n = inst.getInteger([vr[count]])[0]
+    listed = [x for x in inst.getString([vr[names]])[0].decode().split(";") if x]
+    inst.free()
+    assert n > 8, f"{scenario}: {n} — the case the slots were grown for"
+    assert len(listed) == n, f"{scenario}: {len(listed)} of {n} {names} exposed"
+    assert slot.format(n) in vr, f"no variable {slot.format(n)}"
+
+
 # ------------------------------------------------------------------ FMU state
 
 
