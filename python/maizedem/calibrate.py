@@ -19,6 +19,11 @@ a bond class scaled together, so the failure strain of the thesis stays, except 
   core              — E_B, S_T of core and skin–core bonds, E_P of core particles (Section A;
                       Section B too with the pith)
   skin_particles    — E_P of the skin particles (Hertz contacts of the crushed skin)
+  skin_geometry_contact — Section A: E*, G* of the skin particles' contacts with the steel
+                      tools, plates and supports, times k (`modulus_scale` of that pair; k = 1:
+                      from the skin E_P). Tool indentation vs crushed-skin compaction: a soft
+                      E_P keeps the SC end force down but puts mm of contact compliance under
+                      the TB tool (docs/calibration.md); bounds 0.5 <= k <= 100
 and, plant-wide, the ear–sheet restitution per sheet (EC). Metrics: SC F(κ = 0.75) and work,
 LC F_max, F_constant and work, TB F_max, F_ultimate, DoP (Eq. 4.20) and work, DC work.
 
@@ -76,13 +81,15 @@ from . import fmu, measured, validate
 REF = measured.load("parameters/reference.toml")
 SECTION_A = range(1, 6)
 SENSITIVITY_INTERNODE = {"A": 4, "B": 8}
-GROUPS = {"A": ["skin_transversal", "skin_longitudinal", "skin_longitudinal_stiffness", "core", "skin_particles"],
+GROUPS = {"A": ["skin_transversal", "skin_longitudinal", "skin_longitudinal_stiffness", "core", "skin_particles",
+                "skin_geometry_contact"],
           "B": ["skin_transversal", "skin_longitudinal", "skin_longitudinal_stiffness", "skin_particles"]}
 PITH = False  # the Section B pith is modelled (--pith); set once by main()
 EXPERIMENTS = ("SC", "LC", "TB", "DC")
 DC_INTERNODES = (1, 10)  # the only measured DC works (4.2.5)
 PERTURBATION = 0.5
 BOUNDS = (math.log(0.02), math.log(5.0))
+GROUP_BOUNDS = {"skin_geometry_contact": (math.log(0.5), math.log(100.0))}  # a stiffer tool contact is the point
 PULL = 0.05
 SET_NAME = "calibrated-coarse"
 OUT_TOML = measured.DATA / "parameters" / f"{SET_NAME}.toml"
@@ -125,6 +132,8 @@ def entries(p, factors):
             out[f"material.core.IN-{p}.youngs_modulus"] = k * REF["material"]["stalk_core"]["youngs_modulus"]
         elif g == "skin_particles":
             out[f"material.skin.IN-{p}.youngs_modulus"] = k * REF["material"]["stalk_skin"]["youngs_modulus"]
+        elif g == "skin_geometry_contact":
+            out[f"interaction.skin.IN-{p}.steel.modulus_scale"] = k
         else:
             raise ValueError(g)
     return out
@@ -262,8 +271,9 @@ def sensitivities(cache, resolution, centers):
 def homogeneity(row):
     """Σ_j S_j over the groups that scale whole classes (without the E_B-only group, which
     would count E_B twice): 1 for a force or work if the groups were every modulus and
-    strength (degree one), 0 for a displacement (TB DoP)."""
-    return sum(v for g, v in row.items() if g != "skin_longitudinal_stiffness")
+    strength (degree one), 0 for a displacement (TB DoP). The skin-geometry pair factor is left
+    out too: skin_particles already scales that pair's E*."""
+    return sum(v for g, v in row.items() if g not in ("skin_longitudinal_stiffness", "skin_geometry_contact"))
 
 
 def cost(point):
@@ -316,8 +326,8 @@ def fit_internode(p, point, x_point, sens, step=2.0):
     def resid(x):
         return np.concatenate([y0 + S @ (x - x0) - ym, PULL * x])
 
-    lo = np.maximum(BOUNDS[0], x0 - step)
-    hi = np.minimum(BOUNDS[1], x0 + step)
+    lo = np.maximum([GROUP_BOUNDS.get(g, BOUNDS)[0] for g in names], x0 - step)
+    hi = np.minimum([GROUP_BOUNDS.get(g, BOUNDS)[1] for g in names], x0 + step)
     return least_squares(resid, np.clip(x0, lo + 1e-9, hi - 1e-9), bounds=(lo, hi)).x.tolist()
 
 
@@ -429,6 +439,15 @@ def previous_fit(path):
     return x, ec, ed, chain
 
 
+def start_sensitivities(path):
+    """The [fit.sensitivity.*] tables of a fitted set, {section: {(e, q, None): {group: S}}}:
+    a fit of some sections keeps the others' tables in the set it writes."""
+    with open(path, "rb") as f:
+        t = tomllib.load(f)
+    return {sec: {(*key.split(".", 1), None): {g: v for g, v in row.items() if g != "sum"} for key, row in table.items()}
+            for sec, table in t.get("fit", {}).get("sensitivity", {}).items()}
+
+
 def toml_float(v):
     """6 significant digits, always a TOML float (1.0, not the integer 1)."""
     t = f"{v:.6g}"
@@ -520,6 +539,8 @@ def write_set(factors, ec, ed, sens, history, command, best, first_tag="referenc
                   f"skin_particle_youngs_modulus = {e_skin:.6g}"]
         if "core" in k:
             lines.append(f"core_particle_youngs_modulus = {k['core'] * REF['material']['stalk_core']['youngs_modulus']:.6g}")
+        if "skin_geometry_contact" in k:
+            lines.append(f"skin_geometry_modulus_scale = {k['skin_geometry_contact']:.6g}")
         lines.append("")
         values = entries(p, k)  # the same rule as the fitting runs
         for cls, g in (("skin_longitudinal", "skin_longitudinal"), ("skin_transversal", "skin_transversal"),
@@ -543,6 +564,7 @@ def write_set(factors, ec, ed, sens, history, command, best, first_tag="referenc
     lines += ['method = "chord Gauss-Newton on ln(metric): sensitivities from k = 0.5 runs, scipy.optimize.least_squares per internode"',
               f"perturbation = {PERTURBATION}", f"pull_towards_reference = {PULL}",
               f"bounds_k = [{math.exp(BOUNDS[0]):.3g}, {math.exp(BOUNDS[1]):.3g}]",
+              "bounds_k_by_group = { " + ", ".join(f"{g} = [{math.exp(a):.3g}, {math.exp(b):.3g}]" for g, (a, b) in GROUP_BOUNDS.items()) + " }",
               "sensitivity_internodes = " + fmt([f"{sec}: IN-{p}" for sec, p in SENSITIVITY_INTERNODE.items()]), ""]
     for sec, table in sens.items():
         lines.append(f"[fit.sensitivity.{sec}]")
@@ -622,6 +644,9 @@ def main(argv=None):
     centers = {sec: as_factors(p, x_start[p]) for sec, p in SENSITIVITY_INTERNODE.items() if sec in sections}
     run_all(path, args.jobs, cache, sensitivity_runs(centers, args.resolution))
     sens = sensitivities(cache, args.resolution, centers)
+    if args.start:  # the sections not refitted keep their tables
+        for sec, table in start_sensitivities(args.start).items():
+            sens.setdefault(sec, table)
     for sec, table in sens.items():
         for key, row in sorted(table.items()):
             print(f"  {sec} {key[0]} {key[1]}: " + ", ".join(f"{g} {v:+.3f}" for g, v in row.items()) + f"  (sum {homogeneity(row):.3f})")

@@ -43,24 +43,25 @@ def test_calibration_step_recovers_known_factors():
     # make it equal to the "measurement" (the weak pull towards k = 1 moves them a little).
     sec = "A"
     groups = calibrate.GROUPS[sec]
-    # columns: skin_transversal, skin_longitudinal, skin_longitudinal_stiffness, core, skin_particles
-    truth = [math.log(0.2), math.log(0.6), math.log(1.8), math.log(1.5), math.log(0.4)]
-    S = {("SC", "F", "N"): [0.6, 0.05, 0.0, 0.2, 0.15], ("SC", "W", "J"): [0.5, 0.1, 0.05, 0.3, 0.1],
-         ("LC", "F", "N"): [0.4, 0.1, 0.0, 0.1, 0.4], ("TB", "F", "N"): [0.1, 0.8, 0.1, 0.05, 0.05],
-         ("TB", "W", "J"): [0.2, 0.6, 0.3, 0.1, 0.1], ("LC", "W", "J"): [0.3, 0.2, 0.0, 0.4, 0.1],
-         ("TB", "DoP", "mm"): [0.0, 0.1, -0.9, 0.0, 0.0]}
-    assert len(groups) == 5
+    # columns: skin_transversal, skin_longitudinal, skin_longitudinal_stiffness, core, skin_particles,
+    # skin_geometry_contact (its bounds are 0.5-100; the common ones 0.02-5)
+    truth = [math.log(0.2), math.log(0.6), math.log(1.8), math.log(1.5), math.log(0.4), math.log(3.0)]
+    S = {("SC", "F", "N"): [0.6, 0.05, 0.0, 0.2, 0.15, 0.4], ("SC", "W", "J"): [0.5, 0.1, 0.05, 0.3, 0.1, 0.1],
+         ("LC", "F", "N"): [0.4, 0.1, 0.0, 0.1, 0.4, 0.4], ("TB", "F", "N"): [0.1, 0.8, 0.1, 0.05, 0.05, 0.05],
+         ("TB", "W", "J"): [0.2, 0.6, 0.3, 0.1, 0.1, 0.05], ("LC", "W", "J"): [0.3, 0.2, 0.0, 0.4, 0.1, 0.05],
+         ("TB", "DoP", "mm"): [0.0, 0.1, -0.9, 0.0, 0.0, -1.2], ("TB", "Fu", "N"): [0.1, 0.5, 0.0, 0.2, 0.1, 0.1]}
+    assert groups[-1] == "skin_geometry_contact" and len(groups) == 6
     sens = {sec: {k: dict(zip(groups, row)) for k, row in S.items()}}
     point = {k: (100.0, 100.0 * math.exp(sum(s * x for s, x in zip(row, truth)))) for k, row in S.items()}
-    x = calibrate.fit_internode(4, point, [0.0] * 5, sens[sec], step=5.0)
+    x = calibrate.fit_internode(4, point, [0.0] * 6, sens[sec], step=5.0)
     for got, want in zip(x, truth):
         assert abs(got - want) < 0.05, (x, truth)
     # the trust region: no ln k moves by more than the step
-    x1 = calibrate.fit_internode(4, point, [0.0] * 5, sens[sec], step=0.5)
+    x1 = calibrate.fit_internode(4, point, [0.0] * 6, sens[sec], step=0.5)
     assert max(abs(v) for v in x1) <= 0.5 + 1e-9 and min(x1) < -0.49
     # Broyden: after the update the sensitivities reproduce the realised step exactly
-    old = ([0.0] * 5, {k: (100.0, 1.0) for k in S})
-    dx = [0.3, -0.2, 0.25, 0.1, 0.4]
+    old = ([0.0] * 6, {k: (100.0, 1.0) for k in S})
+    dx = [0.3, -0.2, 0.25, 0.1, 0.4, 0.6]
     new = (dx, {k: (100.0 * math.exp(sum(s * d for s, d in zip(row, dx)) + 0.05), 1.0) for k, row in S.items()})
     upd = calibrate.broyden(sens[sec], 4, old, new)
     for k in S:
