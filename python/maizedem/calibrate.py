@@ -30,8 +30,8 @@ LC F_max, F_constant and work, TB F_max, F_ultimate, DoP (Eq. 4.20) and work, DC
 `--start SET.toml` starts from a fitted set (its factors are the first point, the
 sensitivities are taken there, its EC and ED results are kept) instead of the reference
 set; the commands that made the start set are stored as `previous_commands`.
-`--internodes` fits only those internodes (the others keep the start set's factors; needs
-`--start`). `--neighbour-starts` (with `--start`) first runs each fitted internode also at its
+`--internodes` fits only those internodes (needs `--start`; the others' tables are copied
+from the start set verbatim). `--neighbour-starts` (with `--start`) first runs each fitted internode also at its
 same-section neighbours' factors and starts from the best of these points (`best_point`: most
 metrics, then most within 30 %, within 15 %, then least squared log error), which is then its
 `factors_start`. `--pith` models the Section B pith (data/plant.toml [structure.section_B_pith];
@@ -493,8 +493,24 @@ def rewrite_ec(path, ec, command):
     print(f"rewrote the EC tables of {path}")
 
 
-def write_set(factors, ec, ed, sens, history, command, best, first_tag="reference", chain=()):
-    """calibrated-coarse.toml: the reference set with per-internode values and the fit."""
+def toml_tables(text, name):
+    """The text of table [name] and its sub-tables [name.*], in file order (each ending in a
+    blank line): how a partial fit carries an internode it did not fit over verbatim."""
+    out, keep = [], False
+    for line in text.splitlines():
+        if line.startswith("["):
+            header = line.strip().strip("[]")
+            keep = header == name or header.startswith(name + ".")
+        if keep:
+            out.append(line)
+    return out
+
+
+def write_set(factors, ec, ed, sens, history, command, best, first_tag="reference", chain=(), kept=None):
+    """calibrated-coarse.toml: the reference set with per-internode values and the fit.
+    `kept` = (start set text, internodes not fitted): their [internode.IN-p] and [fit.IN-p]
+    tables are copied from the start set as they are (re-deriving them from factors read
+    back at 6 digits moved IN-9's E_B in the 6th digit and its SC force by 2 %)."""
     ref_text = (measured.DATA / "parameters" / "reference.toml").read_text()
     _, _, body = ref_text.partition("\nschema_version = 1\n")
     lines = [
@@ -532,7 +548,11 @@ def write_set(factors, ec, ed, sens, history, command, best, first_tag="referenc
     for sheet, key in EC_TABLES:
         if sheet in ec:
             lines += ec_table(sheet, key, ec[sheet]) + [""]
+    start_text, not_fitted = kept or ("", ())
     for p in sorted(factors):
+        if p in not_fitted:
+            lines += toml_tables(start_text, f"internode.IN-{p}")
+            continue
         k = {g: math.exp(x) for g, x in factors[p].items()}
         e_skin = k.get("skin_particles", 1.0) * REF["material"]["stalk_skin"]["youngs_modulus"]
         lines += [f"[internode.IN-{p}]", f'source = "fitted (python -m maizedem.calibrate); factors in [fit.IN-{p}]"',
@@ -572,6 +592,9 @@ def write_set(factors, ec, ed, sens, history, command, best, first_tag="referenc
             lines.append(f'"{e}.{q}" = {{ {", ".join(f"{g} = {v:.4f}" for g, v in row.items())}, sum = {homogeneity(row):.4f} }}')
         lines.append("")
     for p in sorted(factors):
+        if p in not_fitted:
+            lines += toml_tables(start_text, f"fit.IN-{p}")
+            continue
         lines.append(f"[fit.IN-{p}]")
         lines.append("factors = { " + ", ".join(f"{g} = {toml_float(math.exp(x))}" for g, x in factors[p].items()) + " }")
         if first_tag == "start":  # the point the fit started from (the previous set), to reproduce it
@@ -691,7 +714,8 @@ def main(argv=None):
     first = 0 if args.start else 1
     best = {p: best_point(history[p][first:]) for p in internodes}
     factors = {p: dict(zip(groups(section(p)), best[p][0])) for p in internodes}
-    write_set(factors, ec, ed, sens, history, command, best, "start" if args.start else "reference", chain)
+    kept = (pathlib.Path(args.start).read_text(), [p for p in internodes if p not in fitted]) if args.start else None
+    write_set(factors, ec, ed, sens, history, command, best, "start" if args.start else "reference", chain, kept)
     return 0
 
 

@@ -224,3 +224,23 @@ def test_tb_features_of_a_known_curve():
     end = x_pre + validate.STROKE_TB_M
     exact = (150.0 * 0.006 / 2 - validate.PRELOAD["TB"] * x_pre / 2) + (150.0 + 90.0) / 2 * 0.010 + 90.0 * (end - 0.016)
     assert abs(feats[("work", "J")] - exact) / exact < 2e-3
+
+
+def test_partial_fit_copies_the_tables_of_internodes_it_did_not_fit():
+    # the internode's table and its sub-tables, verbatim and in order; nothing of the next
+    # internode or of [fit]
+    text = ("[internode.IN-8]\nsource = \"x\"\nskin_particle_youngs_modulus = 5.4e+06\n\n"
+            "[internode.IN-8.core]\nyoungs_modulus = 4.71565e+06\n\n"
+            "[internode.IN-80]\nyoungs_modulus = 1\n\n[internode.IN-9]\nyoungs_modulus = 2\n\n"
+            "[fit]\ncommand = \"c\"\n\n[fit.IN-8]\nfactors = { core = 1.17891 }\n")
+    assert calibrate.toml_tables(text, "internode.IN-8") == [
+        "[internode.IN-8]", "source = \"x\"", "skin_particle_youngs_modulus = 5.4e+06", "",
+        "[internode.IN-8.core]", "youngs_modulus = 4.71565e+06", ""]
+    assert calibrate.toml_tables(text, "fit.IN-8") == ["[fit.IN-8]", "factors = { core = 1.17891 }"]
+    # on the shipped set: every internode has both tables, and they parse on their own
+    shipped = (calibrate.OUT_TOML).read_text()
+    for p in range(1, 11):
+        for name in (f"internode.IN-{p}", f"fit.IN-{p}"):
+            block = calibrate.toml_tables(shipped, name)
+            assert block and block[0] == f"[{name}]", name
+            tomllib.loads("\n".join(block))
