@@ -761,16 +761,17 @@ mod tests {
     use super::*;
 
     /// `skin_geometry_modulus_scale` of an internode reaches its skin–steel and skin–PE pairs
-    /// and nothing else; absent, every pair has 1.
+    /// and nothing else; absent (IN-8 of the shipped set: Section B does not fit it), every
+    /// pair has 1.
     #[test]
     fn skin_geometry_modulus_scale_reaches_only_the_skin_geometry_pairs() {
         let mut set = ParameterSet::load("calibrated-coarse").unwrap();
         let plant = set.plant().unwrap();
-        assert!(set.interactions(&plant, 4).unwrap().iter().all(|i| i.modulus_scale == 1.0));
-        set.file.internode.get_mut("IN-4").unwrap().skin_geometry_modulus_scale = Some(10.0);
-        let inter = set.interactions(&plant, 4).unwrap();
+        assert!(set.interactions(&plant, 8).unwrap().iter().all(|i| i.modulus_scale == 1.0));
+        set.file.internode.get_mut("IN-8").unwrap().skin_geometry_modulus_scale = Some(10.0);
+        let inter = set.interactions(&plant, 8).unwrap();
         for i in &inter {
-            let skin = i.materials.iter().any(|m| m == "skin.IN-4");
+            let skin = i.materials.iter().any(|m| m == "skin.IN-8");
             let geometry = i.materials.iter().any(|m| m == "steel" || m == "polyethylene");
             let want = if skin && geometry { 10.0 } else { 1.0 };
             assert_eq!(i.modulus_scale, want, "{:?}", i.materials);
