@@ -682,7 +682,7 @@ impl ParameterSet {
                     _ => continue,
                 };
                 // a skin–geometry pair may carry its internode's contact-modulus factor
-                let skin = [&materials[i].name, &materials[j].name].into_iter().find_map(|n| n.strip_prefix("skin.IN-")?.parse::<usize>().ok());
+                let skin = (1..=10).find(|&p| [&materials[i].name, &materials[j].name].contains(&&skin_material_name(p)));
                 let modulus_scale = match (skin, roles[i], roles[j]) {
                     (Some(p), Particle, Steel | Polyethylene) | (Some(p), Steel | Polyethylene, Particle) => {
                         self.over(p).and_then(|o| o.skin_geometry_modulus_scale).unwrap_or(1.0)

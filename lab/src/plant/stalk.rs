@@ -896,11 +896,21 @@ impl StalkSegment {
     pub fn merge_identical_materials(&mut self) -> usize {
         let mut rename: Vec<(String, String)> = Vec::new();
         let mut kept: Vec<MaterialDef> = Vec::new();
-        // A material in a pair with its own contact-modulus factor keeps its name: the merge
-        // below keeps one interaction per renamed pair, which would lose the factor.
-        let scaled = |name: &str| self.interactions.iter().any(|i| i.modulus_scale != 1.0 && i.materials.iter().any(|n| n == name));
+        // Identical also in every contact: the merge below keeps one interaction per renamed
+        // pair, so two materials whose pairs differ (e.g. an internode's skin–steel
+        // modulus_scale) must keep their own names.
+        let pair = |a: &str, b: &str| {
+            self.interactions
+                .iter()
+                .find(|i| (i.materials[0] == a && i.materials[1] == b) || (i.materials[0] == b && i.materials[1] == a))
+                .map(|i| (i.restitution, i.static_friction, i.rolling_friction, i.modulus_scale))
+        };
+        let same_contacts = |k: &str, m: &str| {
+            let own = pair(k, k);
+            own == pair(m, m) && own == pair(k, m) && self.materials.iter().all(|x| x.name == k || x.name == m || pair(k, &x.name) == pair(m, &x.name))
+        };
         for m in &self.materials {
-            match kept.iter().find(|k| k.youngs_modulus == m.youngs_modulus && k.poisson_ratio == m.poisson_ratio && k.density == m.density && !scaled(&k.name) && !scaled(&m.name)) {
+            match kept.iter().find(|k| k.youngs_modulus == m.youngs_modulus && k.poisson_ratio == m.poisson_ratio && k.density == m.density && same_contacts(&k.name, &m.name)) {
                 Some(k) => rename.push((m.name.clone(), k.name.clone())),
                 None => kept.push(m.clone()),
             }
