@@ -2,7 +2,7 @@
 scipy, through the MaizeLab FMU (fmpy). Writes data/parameters/calibrated-coarse.toml.
 
     python -m maizedem.calibrate [--iterations 2] [--jobs 2] [--start SET.toml] [--pith]
-                                 [--internodes 6,7,8,9,10] [--neighbour-starts]
+                                 [--internodes 6,7,8,9,10] [--neighbour-starts | --tool-contact-at-reference]
     python -m maizedem.calibrate --ec-only
 
 Why a calibration: the reference set (Tables 5.4, 5.5) was calibrated by the thesis for its
@@ -23,7 +23,7 @@ a bond class scaled together, so the failure strain of the thesis stays, except 
                       tools, plates and supports, times k (`modulus_scale` of that pair; k = 1:
                       from the skin E_P). Tool indentation vs crushed-skin compaction: a soft
                       E_P keeps the SC end force down but puts mm of contact compliance under
-                      the TB tool (docs/calibration.md); bounds 0.5 <= k <= 100
+                      the TB tool (docs/calibration.md); bounds 0.5 <= k <= 400
 and, plant-wide, the ear–sheet restitution per sheet (EC). Metrics: SC F(κ = 0.75) and work,
 LC F_max, F_constant and work, TB F_max, F_ultimate, DoP (Eq. 4.20) and work, DC work.
 
@@ -34,7 +34,10 @@ set; the commands that made the start set are stored as `previous_commands`.
 from the start set verbatim). `--neighbour-starts` (with `--start`) first runs each fitted internode also at its
 same-section neighbours' factors and starts from the best of these points (`best_point`: most
 metrics, then most within 30 %, within 15 %, then least squared log error), which is then its
-`factors_start`. `--pith` models the Section B pith (data/plant.toml [structure.section_B_pith];
+`factors_start`. `--tool-contact-at-reference` (with `--start`) starts the fitted Section A
+internodes with skin_geometry_contact = 1 / skin_particles (the skin–tool contacts at Table
+5.4's E_P) and keeps the start set's own point as a candidate for the stored one (labelled
+start_set; if it wins, the internode's tables are copied verbatim). `--pith` models the Section B pith (data/plant.toml [structure.section_B_pith];
 not the thesis's model): every run gets `pith=1`, Section B fits the core group too (starting
 from the geometric mean of the start set's Section A core factors where the start set has no
 Section B core), and the set says `[model] section_b_pith = true`. A start set with the pith
@@ -89,7 +92,13 @@ EXPERIMENTS = ("SC", "LC", "TB", "DC")
 DC_INTERNODES = (1, 10)  # the only measured DC works (4.2.5)
 PERTURBATION = 0.5
 BOUNDS = (math.log(0.02), math.log(5.0))
-GROUP_BOUNDS = {"skin_geometry_contact": (math.log(0.5), math.log(100.0))}  # a stiffer tool contact is the point
+# Per-group bounds (the others: BOUNDS). A stiffer tool contact is the point of
+# skin_geometry_contact; up to 400 so that it can hold the tool contact at Table 5.4's E_P
+# (k = 1 / skin_particles) for a skin E_P down to its bound. skin_particles may go to 0.005
+# once the tool contact has its own factor: the skin–skin and skin–core contacts then only
+# stand in for the compaction of the overfilled SC gap (docs/calibration.md).
+GROUP_BOUNDS = {"skin_geometry_contact": (math.log(0.5), math.log(400.0)),
+                "skin_particles": (math.log(0.005), math.log(5.0))}
 PULL = 0.05
 SET_NAME = "calibrated-coarse"
 OUT_TOML = measured.DATA / "parameters" / f"{SET_NAME}.toml"
@@ -407,6 +416,24 @@ def fit_ed(fmu_path, cache, ec):
     return {"tensile_strength": s_best, "force": f_best, "log_residual": math.log(f_best / target), "runs": runs}
 
 
+def tool_contact_at_reference(x_start, fitted):
+    """`--tool-contact-at-reference`: ln k of skin_geometry_contact = −ln k of skin_particles
+    (within its bounds) for the fitted Section A internodes, so their skin–tool contacts start
+    at Table 5.4's E_P while the skin's contacts with itself and the core keep the fitted soft
+    one. The fits before started this factor at 1 and halved it for its sensitivity, and saw
+    no lever: TB DoP only moves from about ×10 up (docs/calibration.md)."""
+    names = groups("A")
+    i, j = names.index("skin_geometry_contact"), names.index("skin_particles")
+    lo, hi = GROUP_BOUNDS["skin_geometry_contact"]
+    out = dict(x_start)
+    for p in fitted:
+        if section(p) == "A":
+            x = list(x_start[p])
+            x[i] = min(max(-x[j], lo), hi)
+            out[p] = x
+    return out
+
+
 def start_has_pith(path):
     """Whether a fitted set models the Section B pith (`[model] section_b_pith`)."""
     with open(path, "rb") as f:
@@ -506,11 +533,14 @@ def toml_tables(text, name):
     return out
 
 
-def write_set(factors, ec, ed, sens, history, command, best, first_tag="reference", chain=(), kept=None):
+def write_set(factors, ec, ed, sens, history, command, best, first_tag="reference", chain=(), kept=None, labels=None,
+              verbatim=()):
     """calibrated-coarse.toml: the reference set with per-internode values and the fit.
     `kept` = (start set text, internodes not fitted): their [internode.IN-p] and [fit.IN-p]
     tables are copied from the start set as they are (re-deriving them from factors read
-    back at 6 digits moved IN-9's E_B in the 6th digit and its SC force by 2 %)."""
+    back at 6 digits moved IN-9's E_B in the 6th digit and its SC force by 2 %). `labels[p]` names
+    the points of history[p] (default: first_tag, iteration_0, …); the internodes in `verbatim`
+    are stored at the start set's own point, so their [internode.IN-p] tables are copied too."""
     ref_text = (measured.DATA / "parameters" / "reference.toml").read_text()
     _, _, body = ref_text.partition("\nschema_version = 1\n")
     lines = [
@@ -550,7 +580,7 @@ def write_set(factors, ec, ed, sens, history, command, best, first_tag="referenc
             lines += ec_table(sheet, key, ec[sheet]) + [""]
     start_text, not_fitted = kept or ("", ())
     for p in sorted(factors):
-        if p in not_fitted:
+        if p in not_fitted or p in verbatim:
             lines += toml_tables(start_text, f"internode.IN-{p}")
             continue
         k = {g: math.exp(x) for g, x in factors[p].items()}
@@ -598,12 +628,14 @@ def write_set(factors, ec, ed, sens, history, command, best, first_tag="referenc
         lines.append(f"[fit.IN-{p}]")
         lines.append("factors = { " + ", ".join(f"{g} = {toml_float(math.exp(x))}" for g, x in factors[p].items()) + " }")
         if first_tag == "start":  # the point the fit started from (the previous set), to reproduce it
-            lines.append("factors_start = { " + ", ".join(f"{g} = {toml_float(math.exp(x))}" for g, x in zip(groups(section(p)), history[p][0][0])) + " }")
+            x0 = history[p][labels[p].index("start") if labels else 0][0]
+            lines.append("factors_start = { " + ", ".join(f"{g} = {toml_float(math.exp(x))}" for g, x in zip(groups(section(p)), x0)) + " }")
             if p in START_FROM:
                 lines.append(f"start_from = {fmt(START_FROM[p])}")
         for it, (x, h) in enumerate(history[p]):
             res = ", ".join(f'"{e}.{q}" = {100 * (s / m - 1):+.1f}' for (e, q, u), (s, m) in sorted(h.items()))
-            tag = (first_tag if it == 0 else f"iteration_{it - 1}") + ("_stored" if h is best[p][1] else "")
+            name = labels[p][it] if labels else (first_tag if it == 0 else f"iteration_{it - 1}")
+            tag = name + ("_stored" if h is best[p][1] else "")
             lines.append(f"residuals_pct_{tag} = {{ {res} }}")
         lines.append("")
     OUT_TOML.write_text("\n".join(lines) + "\n")
@@ -623,6 +655,9 @@ def main(argv=None):
     ap.add_argument("--internodes", default=None, help="fit only these (e.g. 6,7,8,9,10); the others keep the start set's factors")
     ap.add_argument("--neighbour-starts", action="store_true", help="with --start: each fitted internode also tries "
                     "its same-section neighbours' factors and starts from the best of them")
+    ap.add_argument("--tool-contact-at-reference", action="store_true", help="with --start: the fitted Section A "
+                    "internodes start with skin_geometry_contact = 1 / skin_particles (the skin–tool contacts at "
+                    "Table 5.4's E_P, the skin's own contacts at the fitted one)")
     ap.add_argument("--ec-only", action="store_true", help="refit only the ear-sheet restitutions (EC) and rewrite those "
                     "tables of data/parameters/calibrated-coarse.toml in place")
     args = ap.parse_args(argv)
@@ -632,6 +667,10 @@ def main(argv=None):
         raise SystemExit("--internodes needs --start (the set the other internodes keep)")
     if args.neighbour_starts and not args.start:
         raise SystemExit("--neighbour-starts needs --start (the neighbours' factors come from it)")
+    if args.tool_contact_at_reference and not args.start:
+        raise SystemExit("--tool-contact-at-reference needs --start (its skin_particles factors)")
+    if args.tool_contact_at_reference and args.neighbour_starts:
+        raise SystemExit("--tool-contact-at-reference and --neighbour-starts: choose one start rule")
     fitted = sorted({int(v.strip().removeprefix("IN-")) for v in args.internodes.split(",")}) if args.internodes else list(range(1, 11))
     if not set(fitted) <= set(range(1, 11)):
         raise SystemExit(f"--internodes {args.internodes}: internodes are 1…10")
@@ -651,6 +690,9 @@ def main(argv=None):
     internodes = list(range(1, 11))
     if args.start:
         x_start, ec, ed, chain = previous_fit(args.start)
+        x_set = x_start  # the start set's own factors
+        if args.tool_contact_at_reference:
+            x_start = tool_contact_at_reference(x_start, fitted)
     else:
         x_start, chain = {p: [0.0] * len(groups(section(p))) for p in internodes}, []
 
@@ -661,7 +703,7 @@ def main(argv=None):
         return point_runs(p, as_factors(p, x), args.resolution)
 
     print(f"1. baseline ({'the start set ' + args.start if args.start else 'reference set'})", flush=True)
-    run_all(path, args.jobs, cache, [r for p in internodes for r in realise(p, x_start[p])])
+    run_all(path, args.jobs, cache, [r for p in fitted for r in realise(p, x_start[p])])
     print("2. sensitivities", flush=True)
     sections = {section(p) for p in fitted}
     centers = {sec: as_factors(p, x_start[p]) for sec, p in SENSITIVITY_INTERNODE.items() if sec in sections}
@@ -682,7 +724,8 @@ def main(argv=None):
         ed = fit_ed(path, cache, ec)
 
     # history[p] = [(x, {key: (simulated, measured)})], the first at the start (reference) set
-    history = {p: [(x_start[p], measured_point(p, collect(cache, realise(p, x_start[p]))))] for p in internodes}
+    # (only the fitted internodes: the others' tables are copied from the start set)
+    history = {p: [(x_start[p], measured_point(p, collect(cache, realise(p, x_start[p]))))] for p in fitted}
     if args.neighbour_starts:
         print("3c. neighbour starts", flush=True)
         tries = {p: neighbour_starts(p, x_start) for p in fitted}
@@ -696,9 +739,23 @@ def main(argv=None):
             history[p][0] = chosen
             START_FROM[p] = f"{names[points.index(chosen)]} (--neighbour-starts: " + ", ".join(
                 f"{n} {point_score(h)}" for n, h in zip(names, points)) + ")"
+    labels = None
+    if args.tool_contact_at_reference:
+        # the start set's own point stays a candidate for the stored point (a changed start
+        # must not lose what the set had): first in each history, labelled start_set
+        moved = [p for p in fitted if x_start[p] != x_set[p]]
+        print("3d. the start set's own points (candidates)", flush=True)
+        run_all(path, args.jobs, cache, [r for p in moved for r in realise(p, x_set[p])])
+        labels = {p: ["start"] for p in fitted}
+        for p in moved:
+            history[p].insert(0, (x_set[p], measured_point(p, collect(cache, realise(p, x_set[p])))))
+            labels[p].insert(0, "start_set")
     local = {p: sens[section(p)] for p in fitted}  # per internode, Broyden-updated
     for it in range(args.iterations + 1):
         print(f"4.{it} fit and realise", flush=True)
+        if labels:
+            for p in fitted:
+                labels[p].append(f"iteration_{it}")
         new = {p: fit_internode(p, history[p][-1][1], history[p][-1][0], local[p]) for p in fitted}
         run_all(path, args.jobs, cache, [r for p in fitted for r in realise(p, new[p])])
         for p in fitted:
@@ -712,10 +769,15 @@ def main(argv=None):
     # fit; then most within 30 %, 15 %, then the error sum); a start set is itself a
     # candidate, the reference set is not.
     first = 0 if args.start else 1
-    best = {p: best_point(history[p][first:]) for p in internodes}
-    factors = {p: dict(zip(groups(section(p)), best[p][0])) for p in internodes}
+    best = {p: best_point(history[p][first:]) for p in fitted}
+    factors = {p: dict(zip(groups(section(p)), best[p][0] if p in best else x_start[p])) for p in internodes}
     kept = (pathlib.Path(args.start).read_text(), [p for p in internodes if p not in fitted]) if args.start else None
-    write_set(factors, ec, ed, sens, history, command, best, "start" if args.start else "reference", chain, kept)
+    verbatim = [p for p in fitted if labels and labels[p][0] == "start_set" and best[p] is history[p][0]]
+    for p in fitted:
+        name = labels[p][history[p].index(best[p])] if labels else None
+        print(f"  IN-{p}: stored {name or 'point ' + str(history[p].index(best[p]))} ({point_score(best[p])})", flush=True)
+    write_set(factors, ec, ed, sens, history, command, best, "start" if args.start else "reference", chain, kept,
+              labels, verbatim)
     return 0
 
 

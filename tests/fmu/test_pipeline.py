@@ -244,3 +244,48 @@ def test_partial_fit_copies_the_tables_of_internodes_it_did_not_fit():
             block = calibrate.toml_tables(shipped, name)
             assert block and block[0] == f"[{name}]", name
             tomllib.loads("\n".join(block))
+
+
+def test_tool_contact_at_reference_undoes_the_soft_skin_for_the_tool_only():
+    names = calibrate.groups("A")
+    i, j = names.index("skin_geometry_contact"), names.index("skin_particles")
+    x = {p: [0.0] * len(names) for p in range(1, 6)}
+    x.update({p: [0.0] * len(calibrate.groups("B")) for p in range(6, 11)})
+    x[4][j] = math.log(0.0229)  # the shipped IN-4 skin E_P factor
+    x[5][j] = math.log(0.001)  # 1 / 0.001 = 1000 lies beyond the group's upper bound (400)
+    out = calibrate.tool_contact_at_reference(x, [4, 5, 8])
+    assert math.isclose(math.exp(out[4][i]), 1 / 0.0229, rel_tol=1e-12)  # E* of skin–steel back at E_P x 1
+    assert math.isclose(math.exp(out[5][i]), 400.0, rel_tol=1e-12)
+    assert out[4][j] == x[4][j] and out[3] == x[3] and out[8] == x[8]  # only that factor, only fitted Section A
+    assert x[4][i] == 0.0  # the start is not changed in place
+
+
+def test_a_start_set_point_that_wins_is_written_back_verbatim(monkeypatch, tmp_path):
+    """`--tool-contact-at-reference` keeps the start set's own point as a candidate: when it is
+    stored, the internode's tables are the start set's text, the fit table names every point
+    and `factors_start` is the point the fit started from (the changed one)."""
+    pith = calibrate.start_has_pith(calibrate.OUT_TOML)
+    monkeypatch.setattr(calibrate, "PITH", pith)
+    out = tmp_path / "set.toml"
+    monkeypatch.setattr(calibrate, "OUT_TOML", out)
+    start = REPO / "data" / "parameters" / "calibrated-coarse.toml"
+    # a marker only the start set's text has: re-deriving the tables from the factors would lose it
+    text = start.read_text().replace("[internode.IN-4]\n", "[internode.IN-4]\n# as the start set wrote it\n", 1)
+    assert "# as the start set wrote it" in text
+    x, ec, ed, chain = calibrate.previous_fit(start)
+    moved = calibrate.tool_contact_at_reference(x, [4])
+    own = {("SC", "work", "J"): (6.0, 6.27)}
+    changed = {("SC", "work", "J"): (9.0, 6.27)}
+    history = {4: [(x[4], own), (moved[4], changed)]}
+    best = {4: history[4][0]}
+    factors = {p: dict(zip(calibrate.groups(calibrate.section(p)), x[p])) for p in range(1, 11)}
+    calibrate.write_set(factors, ec, ed, {}, history, "python -m maizedem.calibrate --test", best, "start", chain,
+                        (text, [p for p in range(1, 11) if p != 4]), {4: ["start_set", "start"]}, [4])
+    written = out.read_text()
+    assert calibrate.toml_tables(written, "internode.IN-4") == calibrate.toml_tables(text, "internode.IN-4")
+    assert "# as the start set wrote it" in written
+    fit4 = tomllib.loads(written)["fit"]["IN-4"]
+    assert set(k for k in fit4 if k.startswith("residuals_pct")) == {"residuals_pct_start_set_stored", "residuals_pct_start"}
+    assert math.isclose(fit4["residuals_pct_start"]["SC.work"], 100 * (9.0 / 6.27 - 1), abs_tol=0.05)
+    k = fit4["factors_start"]["skin_geometry_contact"]
+    assert math.isclose(k, 1 / fit4["factors"]["skin_particles"], rel_tol=1e-5)  # the changed start
