@@ -533,14 +533,21 @@ def toml_tables(text, name):
     return out
 
 
-def write_set(factors, ec, ed, sens, history, command, best, first_tag="reference", chain=(), kept=None, labels=None,
+def point_names(n, first_tag, own_first):
+    """Names of the n points of an internode's history: [start_set,] first_tag, iteration_0, …
+    (`own_first`: the history begins with the start set's own point)."""
+    head = ["start_set", first_tag] if own_first else [first_tag]
+    return (head + [f"iteration_{k}" for k in range(n)])[:n]
+
+
+def write_set(factors, ec, ed, sens, history, command, best, first_tag="reference", chain=(), kept=None, own_first=(),
               verbatim=()):
     """calibrated-coarse.toml: the reference set with per-internode values and the fit.
     `kept` = (start set text, internodes not fitted): their [internode.IN-p] and [fit.IN-p]
     tables are copied from the start set as they are (re-deriving them from factors read
-    back at 6 digits moved IN-9's E_B in the 6th digit and its SC force by 2 %). `labels[p]` names
-    the points of history[p] (default: first_tag, iteration_0, …); the internodes in `verbatim`
-    are stored at the start set's own point, so their [internode.IN-p] tables are copied too."""
+    back at 6 digits moved IN-9's E_B in the 6th digit and its SC force by 2 %). The histories of
+    the internodes in `own_first` begin with the start set's own point (`point_names`); those in
+    `verbatim` are stored there, so their [internode.IN-p] tables are copied too."""
     ref_text = (measured.DATA / "parameters" / "reference.toml").read_text()
     _, _, body = ref_text.partition("\nschema_version = 1\n")
     lines = [
@@ -628,13 +635,12 @@ def write_set(factors, ec, ed, sens, history, command, best, first_tag="referenc
         lines.append(f"[fit.IN-{p}]")
         lines.append("factors = { " + ", ".join(f"{g} = {toml_float(math.exp(x))}" for g, x in factors[p].items()) + " }")
         if first_tag == "start":  # the point the fit started from (the previous set), to reproduce it
-            x0 = history[p][labels[p].index("start") if labels else 0][0]
+            x0 = history[p][1 if p in own_first else 0][0]
             lines.append("factors_start = { " + ", ".join(f"{g} = {toml_float(math.exp(x))}" for g, x in zip(groups(section(p)), x0)) + " }")
             if p in START_FROM:
                 lines.append(f"start_from = {fmt(START_FROM[p])}")
-        for it, (x, h) in enumerate(history[p]):
+        for name, (x, h) in zip(point_names(len(history[p]), first_tag, p in own_first), history[p]):
             res = ", ".join(f'"{e}.{q}" = {100 * (s / m - 1):+.1f}' for (e, q, u), (s, m) in sorted(h.items()))
-            name = labels[p][it] if labels else (first_tag if it == 0 else f"iteration_{it - 1}")
             tag = name + ("_stored" if h is best[p][1] else "")
             lines.append(f"residuals_pct_{tag} = {{ {res} }}")
         lines.append("")
@@ -739,23 +745,18 @@ def main(argv=None):
             history[p][0] = chosen
             START_FROM[p] = f"{names[points.index(chosen)]} (--neighbour-starts: " + ", ".join(
                 f"{n} {point_score(h)}" for n, h in zip(names, points)) + ")"
-    labels = None
+    own_first = []
     if args.tool_contact_at_reference:
         # the start set's own point stays a candidate for the stored point (a changed start
-        # must not lose what the set had): first in each history, labelled start_set
-        moved = [p for p in fitted if x_start[p] != x_set[p]]
+        # must not lose what the set had): first in each history, named start_set
+        own_first = [p for p in fitted if x_start[p] != x_set[p]]
         print("3d. the start set's own points (candidates)", flush=True)
-        run_all(path, args.jobs, cache, [r for p in moved for r in realise(p, x_set[p])])
-        labels = {p: ["start"] for p in fitted}
-        for p in moved:
+        run_all(path, args.jobs, cache, [r for p in own_first for r in realise(p, x_set[p])])
+        for p in own_first:
             history[p].insert(0, (x_set[p], measured_point(p, collect(cache, realise(p, x_set[p])))))
-            labels[p].insert(0, "start_set")
     local = {p: sens[section(p)] for p in fitted}  # per internode, Broyden-updated
     for it in range(args.iterations + 1):
         print(f"4.{it} fit and realise", flush=True)
-        if labels:
-            for p in fitted:
-                labels[p].append(f"iteration_{it}")
         new = {p: fit_internode(p, history[p][-1][1], history[p][-1][0], local[p]) for p in fitted}
         run_all(path, args.jobs, cache, [r for p in fitted for r in realise(p, new[p])])
         for p in fitted:
@@ -772,12 +773,12 @@ def main(argv=None):
     best = {p: best_point(history[p][first:]) for p in fitted}
     factors = {p: dict(zip(groups(section(p)), best[p][0] if p in best else x_start[p])) for p in internodes}
     kept = (pathlib.Path(args.start).read_text(), [p for p in internodes if p not in fitted]) if args.start else None
-    verbatim = [p for p in fitted if labels and labels[p][0] == "start_set" and best[p] is history[p][0]]
+    first_tag = "start" if args.start else "reference"
+    verbatim = [p for p in own_first if best[p] is history[p][0]]
     for p in fitted:
-        name = labels[p][history[p].index(best[p])] if labels else None
-        print(f"  IN-{p}: stored {name or 'point ' + str(history[p].index(best[p]))} ({point_score(best[p])})", flush=True)
-    write_set(factors, ec, ed, sens, history, command, best, "start" if args.start else "reference", chain, kept,
-              labels, verbatim)
+        k = next(i for i, h in enumerate(history[p]) if h is best[p])
+        print(f"  IN-{p}: stored {point_names(len(history[p]), first_tag, p in own_first)[k]} ({point_score(best[p])})", flush=True)
+    write_set(factors, ec, ed, sens, history, command, best, first_tag, chain, kept, own_first, verbatim)
     return 0
 
 

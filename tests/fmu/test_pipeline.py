@@ -280,7 +280,7 @@ def test_a_start_set_point_that_wins_is_written_back_verbatim(monkeypatch, tmp_p
     best = {4: history[4][0]}
     factors = {p: dict(zip(calibrate.groups(calibrate.section(p)), x[p])) for p in range(1, 11)}
     calibrate.write_set(factors, ec, ed, {}, history, "python -m maizedem.calibrate --test", best, "start", chain,
-                        (text, [p for p in range(1, 11) if p != 4]), {4: ["start_set", "start"]}, [4])
+                        (text, [p for p in range(1, 11) if p != 4]), [4], [4])
     written = out.read_text()
     assert calibrate.toml_tables(written, "internode.IN-4") == calibrate.toml_tables(text, "internode.IN-4")
     assert "# as the start set wrote it" in written
