@@ -3,6 +3,7 @@ scipy, through the MaizeLab FMU (fmpy). Writes data/parameters/calibrated-coarse
 
     python -m maizedem.calibrate [--iterations 2] [--jobs 2] [--start SET.toml] [--pith]
                                  [--internodes 6,7,8,9,10] [--neighbour-starts | --tool-contact-at-reference]
+                                 [--start-at P:GROUP=K,...] [--loss linear|soft_l1|huber|cauchy]
     python -m maizedem.calibrate --ec-only
 
 Why a calibration: the reference set (Tables 5.4, 5.5) was calibrated by the thesis for its
@@ -37,7 +38,10 @@ metrics, then most within 30 %, within 15 %, then least squared log error), whic
 `factors_start`. `--tool-contact-at-reference` (with `--start`) starts the fitted Section A
 internodes with skin_geometry_contact = 1 / skin_particles (the skin–tool contacts at Table
 5.4's E_P) and keeps the start set's own point as a candidate for the stored one (labelled
-start_set; if it wins, the internode's tables are copied verbatim). `--pith` models the Section B pith (data/plant.toml [structure.section_B_pith];
+start_set; if it wins, the internode's tables are copied verbatim). `--start-at P:GROUP=K,...`
+(with `--start`, repeatable) starts internode P's fit with those group factors, its other groups
+from the start set, again with the start set's point as a candidate. Whenever an internode is
+stored at the start set's own factors, its tables are copied verbatim. `--pith` models the Section B pith (data/plant.toml [structure.section_B_pith];
 not the thesis's model): every run gets `pith=1`, Section B fits the core group too (starting
 from the geometric mean of the start set's Section A core factors where the start set has no
 Section B core), and the set says `[model] section_b_pith = true`. A start set with the pith
@@ -51,6 +55,8 @@ How (a chord / fixed-Jacobian Gauss–Newton on logarithms):
     every modulus and strength together scales every force and work);
  3. per internode, scipy.optimize.least_squares on r = ln(model) − ln(measured) with the
     log-linear model, bounds 0.02 ≤ k ≤ 5 and a weak pull (0.05) towards the reference;
+    `--loss` picks scipy's loss (default linear; the robust ones turn at a 15 % residual, so
+    a metric out of the model's reach stops pulling the others);
  4. the fitted factors are run for real (the same experiments); the realised residuals are
     the ones stored; the next iteration linearises around the realised point, with the
     sensitivities of each internode updated by Broyden's rank-one secant rule from its
@@ -100,6 +106,14 @@ BOUNDS = (math.log(0.02), math.log(5.0))
 GROUP_BOUNDS = {"skin_geometry_contact": (math.log(0.5), math.log(400.0)),
                 "skin_particles": (math.log(0.005), math.log(5.0))}
 PULL = 0.05
+# The least-squares loss of the fit step (`--loss`): "linear" (plain least squares, the fits up
+# to fit 8) or a robust one of scipy.optimize.least_squares, which turns from quadratic to
+# slower growth at LOSS_SCALE = ln 1.15, the report's 15 % band: a metric the coarse model cannot
+# reach (SC F +110 % at IN-10, TB DoP +550 % at IN-9) then stops dragging the factors that
+# could bring the rest within 15 %. Set once by main().
+LOSS = "linear"
+LOSSES = ("linear", "soft_l1", "huber", "cauchy")
+LOSS_SCALE = math.log(1.15)
 SET_NAME = "calibrated-coarse"
 OUT_TOML = measured.DATA / "parameters" / f"{SET_NAME}.toml"
 
@@ -337,7 +351,7 @@ def fit_internode(p, point, x_point, sens, step=2.0):
 
     lo = np.maximum([GROUP_BOUNDS.get(g, BOUNDS)[0] for g in names], x0 - step)
     hi = np.minimum([GROUP_BOUNDS.get(g, BOUNDS)[1] for g in names], x0 + step)
-    return least_squares(resid, np.clip(x0, lo + 1e-9, hi - 1e-9), bounds=(lo, hi)).x.tolist()
+    return least_squares(resid, np.clip(x0, lo + 1e-9, hi - 1e-9), bounds=(lo, hi), loss=LOSS, f_scale=LOSS_SCALE).x.tolist()
 
 
 def broyden(sens, p, old, new):
@@ -431,6 +445,44 @@ def tool_contact_at_reference(x_start, fitted):
             x = list(x_start[p])
             x[i] = min(max(-x[j], lo), hi)
             out[p] = x
+    return out
+
+
+def start_at(x_start, specs, fitted):
+    """`--start-at P:GROUP=K,...`: internode P's fit starts with these group factors k (its
+    other groups from `x_start`). For a start across a jump the linearised fit does not cross:
+    IN-9's measured TB collapse needs a brittle longitudinal skin (failure strain below the
+    reference's), and the start set's is ductile (docs/calibration.md)."""
+    out = dict(x_start)
+    for spec in specs:
+        p_text, sep, assigns = spec.partition(":")
+        try:
+            p = int(p_text.strip().removeprefix("IN-"))
+        except ValueError:
+            p = None
+        if not sep or p is None:
+            raise SystemExit(f"--start-at {spec}: expected P:GROUP=K[,GROUP=K…], e.g. 9:skin_longitudinal=0.07")
+        if p not in fitted:
+            raise SystemExit(f"--start-at {spec}: IN-{p} is not fitted (--internodes)")
+        if p in START_FROM:
+            raise SystemExit(f"--start-at {spec}: IN-{p} has a start already ({START_FROM[p]})")
+        names = groups(section(p))
+        x = list(out[p])
+        for a in assigns.split(","):
+            g, _, k_text = (v.strip() for v in a.partition("="))
+            if g not in names:
+                raise SystemExit(f"--start-at {spec}: {g!r} is not a group of Section {section(p)} ({', '.join(names)})")
+            try:
+                k = float(k_text)
+            except ValueError:
+                k = float("nan")
+            lo, hi = GROUP_BOUNDS.get(g, BOUNDS)
+            if not (k > 0 and lo <= math.log(k) <= hi):
+                raise SystemExit(f"--start-at {spec}: {g} = {k_text!r}: a factor must be a number within its bounds "
+                                 f"{math.exp(lo):.3g}…{math.exp(hi):.3g}")
+            x[names.index(g)] = math.log(k)
+        out[p] = x
+        START_FROM[p] = f"--start-at {spec.strip()}"
     return out
 
 
@@ -620,6 +672,7 @@ def write_set(factors, ec, ed, sens, history, command, best, first_tag="referenc
                   'previous_note = "run each command in turn on the set the one before wrote (git history of this file); factors_start per internode is the point this fit started from"']
     lines += ['method = "chord Gauss-Newton on ln(metric): sensitivities from k = 0.5 runs, scipy.optimize.least_squares per internode"',
               f"perturbation = {PERTURBATION}", f"pull_towards_reference = {PULL}",
+              f"loss = {fmt(LOSS)}", f"loss_scale = {toml_float(LOSS_SCALE)}",
               f"bounds_k = [{math.exp(BOUNDS[0]):.3g}, {math.exp(BOUNDS[1]):.3g}]",
               "bounds_k_by_group = { " + ", ".join(f"{g} = [{math.exp(a):.3g}, {math.exp(b):.3g}]" for g, (a, b) in GROUP_BOUNDS.items()) + " }",
               "sensitivity_internodes = " + fmt([f"{sec}: IN-{p}" for sec, p in SENSITIVITY_INTERNODE.items()]), ""]
@@ -664,19 +717,27 @@ def main(argv=None):
     ap.add_argument("--tool-contact-at-reference", action="store_true", help="with --start: the fitted Section A "
                     "internodes start with skin_geometry_contact = 1 / skin_particles (the skin–tool contacts at "
                     "Table 5.4's E_P, the skin's own contacts at the fitted one)")
+    ap.add_argument("--start-at", action="append", default=[], metavar="P:GROUP=K,...",
+                    help="with --start: internode P's fit starts at these group factors (its other groups from the "
+                    "start set); the start set's own point stays a candidate; repeat per internode")
+    ap.add_argument("--loss", choices=LOSSES, default="linear", help="loss of the least-squares step (scipy's; "
+                    "the robust ones turn at a 15 %% residual, LOSS_SCALE): cauchy lets a metric the model cannot reach go")
     ap.add_argument("--ec-only", action="store_true", help="refit only the ear-sheet restitutions (EC) and rewrite those "
                     "tables of data/parameters/calibrated-coarse.toml in place")
     args = ap.parse_args(argv)
-    global PITH
+    global PITH, LOSS
     PITH = args.pith or bool(args.start and start_has_pith(args.start))
+    LOSS = args.loss
     if args.internodes and not args.start:
         raise SystemExit("--internodes needs --start (the set the other internodes keep)")
     if args.neighbour_starts and not args.start:
         raise SystemExit("--neighbour-starts needs --start (the neighbours' factors come from it)")
     if args.tool_contact_at_reference and not args.start:
         raise SystemExit("--tool-contact-at-reference needs --start (its skin_particles factors)")
-    if args.tool_contact_at_reference and args.neighbour_starts:
-        raise SystemExit("--tool-contact-at-reference and --neighbour-starts: choose one start rule")
+    if args.start_at and not args.start:
+        raise SystemExit("--start-at needs --start (the set the other groups and internodes come from)")
+    if args.neighbour_starts and (args.tool_contact_at_reference or args.start_at):
+        raise SystemExit("--neighbour-starts with --tool-contact-at-reference or --start-at: choose one start rule")
     fitted = sorted({int(v.strip().removeprefix("IN-")) for v in args.internodes.split(",")}) if args.internodes else list(range(1, 11))
     if not set(fitted) <= set(range(1, 11)):
         raise SystemExit(f"--internodes {args.internodes}: internodes are 1…10")
@@ -699,6 +760,7 @@ def main(argv=None):
         x_set = x_start  # the start set's own factors
         if args.tool_contact_at_reference:
             x_start = tool_contact_at_reference(x_start, fitted)
+        x_start = start_at(x_start, args.start_at, fitted)
     else:
         x_start, chain = {p: [0.0] * len(groups(section(p))) for p in internodes}, []
 
@@ -746,7 +808,7 @@ def main(argv=None):
             START_FROM[p] = f"{names[points.index(chosen)]} (--neighbour-starts: " + ", ".join(
                 f"{n} {point_score(h)}" for n, h in zip(names, points)) + ")"
     own_first = []
-    if args.tool_contact_at_reference:
+    if args.tool_contact_at_reference or args.start_at:
         # the start set's own point stays a candidate for the stored point (a changed start
         # must not lose what the set had): first in each history, named start_set
         own_first = [p for p in fitted if x_start[p] != x_set[p]]
@@ -774,7 +836,8 @@ def main(argv=None):
     factors = {p: dict(zip(groups(section(p)), best[p][0] if p in best else x_start[p])) for p in internodes}
     kept = (pathlib.Path(args.start).read_text(), [p for p in internodes if p not in fitted]) if args.start else None
     first_tag = "start" if args.start else "reference"
-    verbatim = [p for p in own_first if best[p] is history[p][0]]
+    # stored at the start set's own factors: its tables as they are (not re-derived at 6 digits)
+    verbatim = [p for p in fitted if args.start and best[p][0] == x_set[p]]
     for p in fitted:
         k = next(i for i, h in enumerate(history[p]) if h is best[p])
         print(f"  IN-{p}: stored {point_names(len(history[p]), first_tag, p in own_first)[k]} ({point_score(best[p])})", flush=True)

@@ -7,6 +7,8 @@ import pathlib
 import sys
 import tomllib
 
+import pytest
+
 REPO = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO / "python"))
 
@@ -69,6 +71,33 @@ def test_calibration_step_recovers_known_factors():
         want = math.log(new[1][k][0] / old[1][k][0])
         assert abs(got - want) < 1e-12, (k, got, want)
 
+
+def test_robust_loss_lets_an_unreachable_metric_go(monkeypatch):
+    """The known-factor problem above with one metric the model cannot reach (its measurement
+    ×3, as SC F at IN-10 is for the coarse ring): plain least squares spreads that error over
+    the others and takes several of them out of 15 %; `--loss cauchy` (turning at ln 1.15)
+    brings the seven consistent metrics within 5 % and leaves the eighth far off."""
+    groups = calibrate.GROUPS["A"]
+    truth = [math.log(0.2), math.log(0.6), math.log(1.8), math.log(1.5), math.log(0.4), math.log(3.0)]
+    S = {("SC", "F", "N"): [0.6, 0.05, 0.0, 0.2, 0.15, 0.4], ("SC", "W", "J"): [0.5, 0.1, 0.05, 0.3, 0.1, 0.1],
+         ("LC", "F", "N"): [0.4, 0.1, 0.0, 0.1, 0.4, 0.4], ("TB", "F", "N"): [0.1, 0.8, 0.1, 0.05, 0.05, 0.05],
+         ("TB", "W", "J"): [0.2, 0.6, 0.3, 0.1, 0.1, 0.05], ("LC", "W", "J"): [0.3, 0.2, 0.0, 0.4, 0.1, 0.05],
+         ("TB", "DoP", "mm"): [0.0, 0.1, -0.9, 0.0, 0.0, -1.2], ("TB", "Fu", "N"): [0.1, 0.5, 0.0, 0.2, 0.1, 0.1]}
+    sens = {k: dict(zip(groups, row)) for k, row in S.items()}
+    point = {k: (100.0, 100.0 * math.exp(sum(s * x for s, x in zip(row, truth)))) for k, row in S.items()}
+    outlier = ("SC", "F", "N")
+    point[outlier] = (100.0, 3.0 * point[outlier][1])
+
+    def errors(x):
+        return {k: math.exp(sum(s * v for s, v in zip(S[k], x))) * 100.0 / m - 1 for k, (_, m) in point.items()}
+
+    monkeypatch.setattr(calibrate, "LOSS", "linear")
+    plain = errors(calibrate.fit_internode(4, point, [0.0] * 6, sens, step=5.0))
+    monkeypatch.setattr(calibrate, "LOSS", "cauchy")
+    robust = errors(calibrate.fit_internode(4, point, [0.0] * 6, sens, step=5.0))
+    assert sum(abs(e) <= 0.15 for k, e in plain.items() if k != outlier) <= 4, plain
+    assert all(abs(e) <= 0.05 for k, e in robust.items() if k != outlier), robust
+    assert robust[outlier] < -0.6  # left at about 1/3 of its measurement
 
 def test_factor_groups_compose_into_one_override_per_parameter():
     # the longitudinal skin's E_B carries both its group factor and the stiffness-only one;
@@ -289,3 +318,27 @@ def test_a_start_set_point_that_wins_is_written_back_verbatim(monkeypatch, tmp_p
     assert math.isclose(fit4["residuals_pct_start"]["SC.work"], 100 * (9.0 / 6.27 - 1), abs_tol=0.05)
     k = fit4["factors_start"]["skin_geometry_contact"]
     assert math.isclose(k, 1 / fit4["factors"]["skin_particles"], rel_tol=1e-5)  # the changed start
+
+
+def test_start_at_sets_the_named_factors_of_one_fitted_internode(monkeypatch):
+    """`--start-at 9:skin_longitudinal=0.07,skin_longitudinal_stiffness=2`: those two factors of
+    IN-9, its other groups and the other internodes from the start; the start is named in
+    START_FROM (written as `start_from`); a wrong internode, group or factor is an error."""
+    monkeypatch.setattr(calibrate, "PITH", True)
+    monkeypatch.setattr(calibrate, "START_FROM", {})
+    names = calibrate.groups("B")
+    x = {p: [0.1 * p] * len(calibrate.groups(calibrate.section(p))) for p in range(1, 11)}
+    out = calibrate.start_at(x, ["9:skin_longitudinal=0.07, skin_longitudinal_stiffness=2"], [9, 10])
+    i, j = names.index("skin_longitudinal"), names.index("skin_longitudinal_stiffness")
+    assert math.isclose(math.exp(out[9][i]), 0.07, rel_tol=1e-12) and math.isclose(math.exp(out[9][j]), 2.0, rel_tol=1e-12)
+    assert [v for k, v in enumerate(out[9]) if k not in (i, j)] == [0.9] * (len(names) - 2)
+    assert out[10] == x[10] and x[9] == [0.9] * len(names)  # the start is not changed in place
+    assert calibrate.START_FROM[9] == "--start-at 9:skin_longitudinal=0.07, skin_longitudinal_stiffness=2"
+    for bad, why in (("8:core=0.5", "not fitted"), ("9:skin_geometry_contact=2", "not a group"),
+                     ("9:core=9", "within its bounds"), ("9:core=-1", "within its bounds"), ("nine:core=1", "expected"),
+                     ("9:core=x", "within its bounds")):
+        monkeypatch.setattr(calibrate, "START_FROM", {})
+        with pytest.raises(SystemExit, match=why):
+            calibrate.start_at(x, [bad], [9, 10])
+    with pytest.raises(SystemExit, match="has a start already"):
+        calibrate.start_at(x, ["10:core=0.5", "10:skin_particles=0.5"], [9, 10])
