@@ -110,7 +110,8 @@ PULL = 0.05
 # to fit 8) or a robust one of scipy.optimize.least_squares, which turns from quadratic to
 # slower growth at LOSS_SCALE = ln 1.15, the report's 15 % band: a metric the coarse model cannot
 # reach (SC F +110 % at IN-10, TB DoP +550 % at IN-9) then stops dragging the factors that
-# could bring the rest within 15 %. Set once by main().
+# could bring the rest within 15 %. The pull towards the reference goes through the same
+# loss, so it weakens beyond |ln k| ≈ 2.8. Set once by main().
 LOSS = "linear"
 LOSSES = ("linear", "soft_l1", "huber", "cauchy")
 LOSS_SCALE = math.log(1.15)
