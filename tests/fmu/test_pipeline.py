@@ -74,9 +74,10 @@ def test_calibration_step_recovers_known_factors():
 
 def test_robust_loss_lets_an_unreachable_metric_go(monkeypatch):
     """The known-factor problem above with one metric the model cannot reach (its measurement
-    ×3, as SC F at IN-10 is for the coarse ring): plain least squares spreads that error over
-    the others and takes several of them out of 15 %; `--loss cauchy` (turning at ln 1.15)
-    brings the seven consistent metrics within 5 % and leaves the eighth far off."""
+    ×3, further out than SC F at IN-10, +113 %, is for the coarse ring): plain least squares
+    spreads that error over the others and takes several of them out of 15 %; `--loss cauchy`
+    (turning at ln 1.15) brings the seven consistent metrics within 5 % and leaves the eighth
+    far off."""
     groups = calibrate.GROUPS["A"]
     truth = [math.log(0.2), math.log(0.6), math.log(1.8), math.log(1.5), math.log(0.4), math.log(3.0)]
     S = {("SC", "F", "N"): [0.6, 0.05, 0.0, 0.2, 0.15, 0.4], ("SC", "W", "J"): [0.5, 0.1, 0.05, 0.3, 0.1, 0.1],
