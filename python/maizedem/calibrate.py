@@ -838,7 +838,7 @@ def main(argv=None):
     kept = (pathlib.Path(args.start).read_text(), [p for p in internodes if p not in fitted]) if args.start else None
     first_tag = "start" if args.start else "reference"
     # stored at the start set's own factors: its tables as they are (not re-derived at 6 digits)
-    verbatim = [p for p in fitted if args.start and best[p][0] == x_set[p]]
+    verbatim = [p for p in fitted if best[p][0] == x_set[p]] if args.start else []
     for p in fitted:
         k = next(i for i, h in enumerate(history[p]) if h is best[p])
         print(f"  IN-{p}: stored {point_names(len(history[p]), first_tag, p in own_first)[k]} ({point_score(best[p])})", flush=True)

@@ -40,18 +40,22 @@ def test_validation_report_and_vtk_frames(fmu_path, tmp_path):
         assert "POINTS 23 " in frames[0].read_text()  # the ear: 23 spheres (Table 5.3)
 
 
+# A log-linear "model" with known factors and sensitivities, for the fit step. Columns:
+# skin_transversal, skin_longitudinal, skin_longitudinal_stiffness, core, skin_particles,
+# skin_geometry_contact (its bounds are 0.5-400; the common ones 0.02-5).
+KNOWN_TRUTH = [math.log(0.2), math.log(0.6), math.log(1.8), math.log(1.5), math.log(0.4), math.log(3.0)]
+KNOWN_S = {("SC", "F", "N"): [0.6, 0.05, 0.0, 0.2, 0.15, 0.4], ("SC", "W", "J"): [0.5, 0.1, 0.05, 0.3, 0.1, 0.1],
+           ("LC", "F", "N"): [0.4, 0.1, 0.0, 0.1, 0.4, 0.4], ("TB", "F", "N"): [0.1, 0.8, 0.1, 0.05, 0.05, 0.05],
+           ("TB", "W", "J"): [0.2, 0.6, 0.3, 0.1, 0.1, 0.05], ("LC", "W", "J"): [0.3, 0.2, 0.0, 0.4, 0.1, 0.05],
+           ("TB", "DoP", "mm"): [0.0, 0.1, -0.9, 0.0, 0.0, -1.2], ("TB", "Fu", "N"): [0.1, 0.5, 0.0, 0.2, 0.1, 0.1]}
+
+
 def test_calibration_step_recovers_known_factors():
     # A log-linear "model" with known sensitivities: the fit must return the factors that
     # make it equal to the "measurement" (the weak pull towards k = 1 moves them a little).
     sec = "A"
     groups = calibrate.GROUPS[sec]
-    # columns: skin_transversal, skin_longitudinal, skin_longitudinal_stiffness, core, skin_particles,
-    # skin_geometry_contact (its bounds are 0.5-100; the common ones 0.02-5)
-    truth = [math.log(0.2), math.log(0.6), math.log(1.8), math.log(1.5), math.log(0.4), math.log(3.0)]
-    S = {("SC", "F", "N"): [0.6, 0.05, 0.0, 0.2, 0.15, 0.4], ("SC", "W", "J"): [0.5, 0.1, 0.05, 0.3, 0.1, 0.1],
-         ("LC", "F", "N"): [0.4, 0.1, 0.0, 0.1, 0.4, 0.4], ("TB", "F", "N"): [0.1, 0.8, 0.1, 0.05, 0.05, 0.05],
-         ("TB", "W", "J"): [0.2, 0.6, 0.3, 0.1, 0.1, 0.05], ("LC", "W", "J"): [0.3, 0.2, 0.0, 0.4, 0.1, 0.05],
-         ("TB", "DoP", "mm"): [0.0, 0.1, -0.9, 0.0, 0.0, -1.2], ("TB", "Fu", "N"): [0.1, 0.5, 0.0, 0.2, 0.1, 0.1]}
+    truth, S = KNOWN_TRUTH, KNOWN_S
     assert groups[-1] == "skin_geometry_contact" and len(groups) == 6
     sens = {sec: {k: dict(zip(groups, row)) for k, row in S.items()}}
     point = {k: (100.0, 100.0 * math.exp(sum(s * x for s, x in zip(row, truth)))) for k, row in S.items()}
@@ -79,11 +83,7 @@ def test_robust_loss_lets_an_unreachable_metric_go(monkeypatch):
     (turning at ln 1.15) brings the seven consistent metrics within 5 % and leaves the eighth
     far off."""
     groups = calibrate.GROUPS["A"]
-    truth = [math.log(0.2), math.log(0.6), math.log(1.8), math.log(1.5), math.log(0.4), math.log(3.0)]
-    S = {("SC", "F", "N"): [0.6, 0.05, 0.0, 0.2, 0.15, 0.4], ("SC", "W", "J"): [0.5, 0.1, 0.05, 0.3, 0.1, 0.1],
-         ("LC", "F", "N"): [0.4, 0.1, 0.0, 0.1, 0.4, 0.4], ("TB", "F", "N"): [0.1, 0.8, 0.1, 0.05, 0.05, 0.05],
-         ("TB", "W", "J"): [0.2, 0.6, 0.3, 0.1, 0.1, 0.05], ("LC", "W", "J"): [0.3, 0.2, 0.0, 0.4, 0.1, 0.05],
-         ("TB", "DoP", "mm"): [0.0, 0.1, -0.9, 0.0, 0.0, -1.2], ("TB", "Fu", "N"): [0.1, 0.5, 0.0, 0.2, 0.1, 0.1]}
+    truth, S = KNOWN_TRUTH, KNOWN_S
     sens = {k: dict(zip(groups, row)) for k, row in S.items()}
     point = {k: (100.0, 100.0 * math.exp(sum(s * x for s, x in zip(row, truth)))) for k, row in S.items()}
     outlier = ("SC", "F", "N")
@@ -99,6 +99,7 @@ def test_robust_loss_lets_an_unreachable_metric_go(monkeypatch):
     assert sum(abs(e) <= 0.15 for k, e in plain.items() if k != outlier) <= 4, plain
     assert all(abs(e) <= 0.05 for k, e in robust.items() if k != outlier), robust
     assert robust[outlier] < -0.6  # left at about 1/3 of its measurement
+
 
 def test_factor_groups_compose_into_one_override_per_parameter():
     # the longitudinal skin's E_B carries both its group factor and the stiffness-only one;
