@@ -4,6 +4,7 @@ scipy, through the MaizeLab FMU (fmpy). Writes data/parameters/calibrated-coarse
     python -m maizedem.calibrate [--iterations 2] [--jobs 2] [--start SET.toml] [--pith]
                                  [--internodes 6,7,8,9,10] [--neighbour-starts | --tool-contact-at-reference]
                                  [--start-at P:GROUP=K,...] [--loss linear|soft_l1|huber|cauchy]
+    python -m maizedem.calibrate --start SET.toml --skin-yield-strains 0.045,0.022 [--internodes ...]
     python -m maizedem.calibrate --ec-only
 
 Why a calibration: the reference set (Tables 5.4, 5.5) was calibrated by the thesis for its
@@ -46,6 +47,18 @@ not the thesis's model): every run gets `pith=1`, Section B fits the core group 
 from the geometric mean of the start set's Section A core factors where the start set has no
 Section B core), and the set says `[model] section_b_pith = true`. A start set with the pith
 implies `--pith`.
+
+`--skin-yield-strains E1,E2,...` (with `--start`; instead of steps 2-4 below) adds the plastic
+hinge the thesis names as missing (7.3: the V-shaped collapse zone of TB and CB): each fitted
+internode is run at its start factors with its skin_longitudinal bonds elastic–plastic
+(bond/plasticity.rs, no hardening) at each yield strain ε_y (σ_y = ε_y E_B), and stores the
+best (`best_point`) of these points and its start point. The set writes `plastic = {...}` in
+the internode's skin_longitudinal table and `skin_yield_strain` in `[fit.IN-p]`; a later
+`--start` fit keeps each internode's yield strain and fits the factors around it.
+`--try P:GROUP=K,...[,skin_yield_strain=E]` (with `--start`, repeatable) adds one more such
+candidate for internode P: its start point with those factors (and yield strain) changed,
+e.g. a probed point the linearised fit does not reach; with either option there is no fit
+step, and each tried text is written as `tried` in `[fit.IN-p]`.
 
 How (a chord / fixed-Jacobian Gauss–Newton on logarithms):
  1. baseline: SC, LC, TB (every internode) and DC (IN-1, IN-10, the measured ones) with the
@@ -106,6 +119,11 @@ BOUNDS = (math.log(0.02), math.log(5.0))
 GROUP_BOUNDS = {"skin_geometry_contact": (math.log(0.5), math.log(400.0)),
                 "skin_particles": (math.log(0.005), math.log(5.0))}
 PULL = 0.05
+# The skin's plastic hinge (`--skin-yield-strains`; ours, 7.3 names it as missing): internode
+# p → yield strain ε_y of its skin_longitudinal bonds (elastic–plastic law, no hardening);
+# σ_y = ε_y E_B. Absent = elastic (Table 5.4). Set once by main() (from the start set, and
+# by the candidate step).
+YIELD_STRAIN = {}
 # The least-squares loss of the fit step (`--loss`): "linear" (plain least squares, the fits up
 # to fit 8) or a robust one of scipy.optimize.least_squares, which turns from quadratic to
 # slower growth at LOSS_SCALE = ln 1.15, the report's 15 % band: a metric the coarse model cannot
@@ -132,8 +150,10 @@ def bond_ref(cls):
     return REF["bond_class"][cls]
 
 
-def entries(p, factors):
-    """Override entries {name: value} of internode p for group factors {group: k}."""
+def entries(p, factors, yield_strain=None):
+    """Override entries {name: value} of internode p for group factors {group: k}, and the
+    yield stress of its skin_longitudinal bonds at `yield_strain` (default: YIELD_STRAIN[p];
+    0 = elastic)."""
     out = {}
 
     def bond(cls, fields, k):
@@ -160,6 +180,10 @@ def entries(p, factors):
             out[f"interaction.skin.IN-{p}.steel.modulus_scale"] = k
         else:
             raise ValueError(g)
+    eps = YIELD_STRAIN.get(p) if yield_strain is None else yield_strain
+    if eps:  # the elastic–plastic skin: σ_y = ε_y E_B of this internode's longitudinal bonds
+        e_b = f"bond_class.skin_longitudinal.IN-{p}.youngs_modulus"
+        out[f"bond_class.skin_longitudinal.IN-{p}.yield_stress"] = eps * out.get(e_b, bond_ref("skin_longitudinal")["youngs_modulus"])
     return out
 
 
@@ -239,9 +263,9 @@ def values(cache, s, o):
     return out
 
 
-def point_runs(p, factors, resolution, dc_everywhere=False):
+def point_runs(p, factors, resolution, dc_everywhere=False, yield_strain=None):
     """The runs of one fitted point: SC, LC, TB; DC where it is measured (or always)."""
-    o = override_text(entries(p, factors)) if factors else ""
+    o = override_text(entries(p, factors, yield_strain))
     exps = [e for e in EXPERIMENTS if e != "DC" or dc_everywhere or p in DC_INTERNODES]
     return [(spec(e, p, resolution), o) for e in exps]
 
@@ -305,6 +329,7 @@ def cost(point):
 
 
 START_FROM = {}  # internode → which factors its fit started from, when --neighbour-starts chose
+TRIED = {}  # internode → {try_<n>: the --try text}, written into its fit table
 
 
 def neighbour_starts(p, x_start):
@@ -449,6 +474,43 @@ def tool_contact_at_reference(x_start, fitted):
     return out
 
 
+def parse_point(option, spec, x_start, fitted, allow_yield=False):
+    """`P:GROUP=K[,GROUP=K…]` of `option` → (p, x, ε): internode p's ln k with those group
+    factors (its other groups from `x_start`), and with `allow_yield` a `skin_yield_strain=E`
+    among them (0 = elastic; None when not given: the start set's)."""
+    p_text, sep, assigns = spec.partition(":")
+    try:
+        p = int(p_text.strip().removeprefix("IN-"))
+    except ValueError:
+        p = None
+    if not sep or p is None:
+        raise SystemExit(f"{option} {spec}: expected P:GROUP=K[,GROUP=K…], e.g. 9:skin_longitudinal=0.07")
+    if p not in fitted:
+        raise SystemExit(f"{option} {spec}: IN-{p} is not fitted (--internodes)")
+    names = groups(section(p))
+    x, eps = list(x_start[p]), None
+    for a in assigns.split(","):
+        g, _, k_text = (v.strip() for v in a.partition("="))
+        try:
+            k = float(k_text)
+        except ValueError:
+            k = float("nan")
+        if allow_yield and g == "skin_yield_strain":
+            if not 0.0 <= k < 1.0:
+                raise SystemExit(f"{option} {spec}: skin_yield_strain = {k_text!r}: a strain from 0 (elastic) to below 1")
+            eps = k
+            continue
+        if g not in names:
+            raise SystemExit(f"{option} {spec}: {g!r} is not a group of Section {section(p)} ({', '.join(names)}"
+                             + (", or skin_yield_strain" if allow_yield else "") + ")")
+        lo, hi = GROUP_BOUNDS.get(g, BOUNDS)
+        if not (k > 0 and lo <= math.log(k) <= hi):
+            raise SystemExit(f"{option} {spec}: {g} = {k_text!r}: a factor must be a number within its bounds "
+                             f"{math.exp(lo):.3g}…{math.exp(hi):.3g}")
+        x[names.index(g)] = math.log(k)
+    return p, x, eps
+
+
 def start_at(x_start, specs, fitted):
     """`--start-at P:GROUP=K,...`: internode P's fit starts with these group factors k (its
     other groups from `x_start`). For a start across a jump the linearised fit does not cross:
@@ -456,34 +518,24 @@ def start_at(x_start, specs, fitted):
     reference's), and the start set's is ductile (docs/calibration.md)."""
     out = dict(x_start)
     for spec in specs:
-        p_text, sep, assigns = spec.partition(":")
-        try:
-            p = int(p_text.strip().removeprefix("IN-"))
-        except ValueError:
-            p = None
-        if not sep or p is None:
-            raise SystemExit(f"--start-at {spec}: expected P:GROUP=K[,GROUP=K…], e.g. 9:skin_longitudinal=0.07")
-        if p not in fitted:
-            raise SystemExit(f"--start-at {spec}: IN-{p} is not fitted (--internodes)")
+        p, x, _ = parse_point("--start-at", spec, out, fitted)
         if p in START_FROM:
             raise SystemExit(f"--start-at {spec}: IN-{p} has a start already ({START_FROM[p]})")
-        names = groups(section(p))
-        x = list(out[p])
-        for a in assigns.split(","):
-            g, _, k_text = (v.strip() for v in a.partition("="))
-            if g not in names:
-                raise SystemExit(f"--start-at {spec}: {g!r} is not a group of Section {section(p)} ({', '.join(names)})")
-            try:
-                k = float(k_text)
-            except ValueError:
-                k = float("nan")
-            lo, hi = GROUP_BOUNDS.get(g, BOUNDS)
-            if not (k > 0 and lo <= math.log(k) <= hi):
-                raise SystemExit(f"--start-at {spec}: {g} = {k_text!r}: a factor must be a number within its bounds "
-                                 f"{math.exp(lo):.3g}…{math.exp(hi):.3g}")
-            x[names.index(g)] = math.log(k)
         out[p] = x
         START_FROM[p] = f"--start-at {spec.strip()}"
+    return out
+
+
+def candidate_points(x_start, yield_grid, tries, fitted):
+    """The points a no-fit step runs besides each fitted internode's start: {p: [(name, x, ε)]},
+    first the `--skin-yield-strains` grid at the start factors (`skin_yield_<ε>`), then p's
+    `--try` points in order (`try_<n>`; ε None = the start set's yield strain)."""
+    out = {p: [(f"skin_yield_{v:g}".replace(".", "p"), x_start[p], v) for v in yield_grid] for p in fitted}  # bare TOML keys
+    for spec in tries:
+        p, x, eps = parse_point("--try", spec, x_start, fitted, allow_yield=True)
+        n = sum(name.startswith("try_") for name, _, _ in out[p]) + 1
+        out[p].append((f"try_{n}", x, eps))
+        TRIED.setdefault(p, {})[f"try_{n}"] = spec.strip()
     return out
 
 
@@ -491,6 +543,15 @@ def start_has_pith(path):
     """Whether a fitted set models the Section B pith (`[model] section_b_pith`)."""
     with open(path, "rb") as f:
         return bool(tomllib.load(f).get("model", {}).get("section_b_pith", False))
+
+
+def start_yield_strains(path):
+    """{p: ε_y} of the internodes whose skin is elastic–plastic in a fitted set
+    (`[fit.IN-p] skin_yield_strain`)."""
+    with open(path, "rb") as f:
+        t = tomllib.load(f)
+    return {p: t["fit"][f"IN-{p}"]["skin_yield_strain"] for p in range(1, 11)
+            if "skin_yield_strain" in t.get("fit", {}).get(f"IN-{p}", {})}
 
 
 def previous_fit(path):
@@ -586,15 +647,16 @@ def toml_tables(text, name):
     return out
 
 
-def point_names(n, first_tag, own_first):
-    """Names of the n points of an internode's history: [start_set,] first_tag, iteration_0, …
-    (`own_first`: the history begins with the start set's own point)."""
+def point_names(n, first_tag, own_first, candidates=()):
+    """Names of the n points of an internode's history: [start_set,] first_tag, [candidates,]
+    iteration_0, … (`own_first`: the history begins with the start set's own point;
+    `candidates`: the names of the no-fit step's points, `candidate_points`)."""
     head = ["start_set", first_tag] if own_first else [first_tag]
-    return (head + [f"iteration_{k}" for k in range(n)])[:n]
+    return (head + list(candidates) + [f"iteration_{k}" for k in range(n)])[:n]
 
 
 def write_set(factors, ec, ed, sens, history, command, best, first_tag="reference", chain=(), kept=None, own_first=(),
-              verbatim=()):
+              verbatim=(), candidates=None):
     """calibrated-coarse.toml: the reference set with per-internode values and the fit.
     `kept` = (start set text, internodes not fitted): their [internode.IN-p] and [fit.IN-p]
     tables are copied from the start set as they are (re-deriving them from factors read
@@ -666,11 +728,18 @@ def write_set(factors, ec, ed, sens, history, command, best, first_tag="referenc
                 lines.append(f"{f} = {fmt(values.get(f'bond_class.{cls}.IN-{p}.{f}', r[f]))}")
             for f in ("poisson_ratio", "strength_cov", "radius_multiplier"):
                 lines.append(f"{f} = {fmt(r[f])}")
+            y = values.get(f"bond_class.{cls}.IN-{p}.yield_stress")
+            if y is not None:
+                lines.append(f"plastic = {{ yield_stress = {toml_float(y)}, hardening_modulus = 0.0 }}  "
+                             f"# ours (7.3: the missing plastic hinge): yield strain {YIELD_STRAIN[p]:g} x E_B, no hardening")
             lines.append("")
     lines += ["[fit]", f"command = {fmt(command)}"]
     if chain:  # a warm start: the commands that made the start set, oldest first
         lines += [f"previous_commands = {fmt(list(chain))}",
                   'previous_note = "run each command in turn on the set the one before wrote (git history of this file); factors_start per internode is the point this fit started from"']
+    if candidates:
+        lines.append('step = "no fit step (--skin-yield-strains, --try): each fitted internode ran at its start point and its '
+                     'candidates; the stored point is best_point of these (residuals below)"')
     lines += ['method = "chord Gauss-Newton on ln(metric): sensitivities from k = 0.5 runs, scipy.optimize.least_squares per internode"',
               f"perturbation = {PERTURBATION}", f"pull_towards_reference = {PULL}",
               f"loss = {fmt(LOSS)}", f"loss_scale = {toml_float(LOSS_SCALE)}",
@@ -688,12 +757,16 @@ def write_set(factors, ec, ed, sens, history, command, best, first_tag="referenc
             continue
         lines.append(f"[fit.IN-{p}]")
         lines.append("factors = { " + ", ".join(f"{g} = {toml_float(math.exp(x))}" for g, x in factors[p].items()) + " }")
+        if p in YIELD_STRAIN:
+            lines.append(f"skin_yield_strain = {toml_float(YIELD_STRAIN[p])}")
         if first_tag == "start":  # the point the fit started from (the previous set), to reproduce it
             x0 = history[p][1 if p in own_first else 0][0]
             lines.append("factors_start = { " + ", ".join(f"{g} = {toml_float(math.exp(x))}" for g, x in zip(groups(section(p)), x0)) + " }")
             if p in START_FROM:
                 lines.append(f"start_from = {fmt(START_FROM[p])}")
-        for name, (x, h) in zip(point_names(len(history[p]), first_tag, p in own_first), history[p]):
+        if p in TRIED:
+            lines.append("tried = { " + ", ".join(f"{n} = {fmt(t)}" for n, t in TRIED[p].items()) + " }")
+        for name, (x, h) in zip(point_names(len(history[p]), first_tag, p in own_first, (candidates or {}).get(p, ())), history[p]):
             res = ", ".join(f'"{e}.{q}" = {100 * (s / m - 1):+.1f}' for (e, q, u), (s, m) in sorted(h.items()))
             tag = name + ("_stored" if h is best[p][1] else "")
             lines.append(f"residuals_pct_{tag} = {{ {res} }}")
@@ -723,6 +796,14 @@ def main(argv=None):
                     "start set); the start set's own point stays a candidate; repeat per internode")
     ap.add_argument("--loss", choices=LOSSES, default="linear", help="loss of the least-squares step (scipy's; "
                     "the robust ones turn at a 15 %% residual, LOSS_SCALE): cauchy lets a metric the model cannot reach go")
+    ap.add_argument("--skin-yield-strains", default=None, metavar="E1,E2,...",
+                    help="with --start, instead of the fit step: each fitted internode is run at its start factors with "
+                    "elastic-plastic skin_longitudinal bonds at each yield strain (sigma_y = eps_y E_B) and stores the best "
+                    "(best_point) of these and its start point")
+    ap.add_argument("--try", dest="try_points", action="append", default=[], metavar="P:GROUP=K,...",
+                    help="with --start, instead of the fit step: also run internode P at these group factors (the others "
+                    "from the start set; skin_yield_strain=E sets its yield strain, 0 elastic) as a candidate for its "
+                    "stored point; repeatable, also per internode; combines with --skin-yield-strains")
     ap.add_argument("--ec-only", action="store_true", help="refit only the ear-sheet restitutions (EC) and rewrite those "
                     "tables of data/parameters/calibrated-coarse.toml in place")
     args = ap.parse_args(argv)
@@ -739,6 +820,22 @@ def main(argv=None):
         raise SystemExit("--start-at needs --start (the set the other groups and internodes come from)")
     if args.neighbour_starts and (args.tool_contact_at_reference or args.start_at):
         raise SystemExit("--neighbour-starts with --tool-contact-at-reference or --start-at: choose one start rule")
+    yield_grid = []
+    if args.skin_yield_strains:
+        try:
+            yield_grid = [float(v) for v in args.skin_yield_strains.split(",")]
+        except ValueError:
+            raise SystemExit(f"--skin-yield-strains {args.skin_yield_strains}: give yield strains, e.g. 0.045,0.03")
+        if not all(0.0 < v < 1.0 for v in yield_grid) or len(set(yield_grid)) != len(yield_grid):
+            raise SystemExit(f"--skin-yield-strains {args.skin_yield_strains}: distinct strains between 0 and 1")
+    no_fit = bool(yield_grid or args.try_points)
+    if no_fit:
+        what = "--skin-yield-strains" if yield_grid else "--try"
+        if not args.start:
+            raise SystemExit(f"{what} needs --start (the factors the candidates are run at)")
+        if args.neighbour_starts or args.tool_contact_at_reference or args.start_at:
+            raise SystemExit(f"{what} is a step of its own (no fit): without --neighbour-starts, "
+                             "--tool-contact-at-reference or --start-at")
     fitted = sorted({int(v.strip().removeprefix("IN-")) for v in args.internodes.split(",")}) if args.internodes else list(range(1, 11))
     if not set(fitted) <= set(range(1, 11)):
         raise SystemExit(f"--internodes {args.internodes}: internodes are 1…10")
@@ -759,11 +856,15 @@ def main(argv=None):
     if args.start:
         x_start, ec, ed, chain = previous_fit(args.start)
         x_set = x_start  # the start set's own factors
+        yield_set = start_yield_strains(args.start)
+        YIELD_STRAIN.update(yield_set)
         if args.tool_contact_at_reference:
             x_start = tool_contact_at_reference(x_start, fitted)
         x_start = start_at(x_start, args.start_at, fitted)
+        cands = candidate_points(x_start, yield_grid, args.try_points, fitted) if no_fit else {}
     else:
         x_start, chain = {p: [0.0] * len(groups(section(p))) for p in internodes}, []
+        yield_set = {}
 
     def as_factors(p, x):
         return {g: math.exp(v) for g, v in zip(groups(section(p)), x)} if any(x) else {}
@@ -773,11 +874,14 @@ def main(argv=None):
 
     print(f"1. baseline ({'the start set ' + args.start if args.start else 'reference set'})", flush=True)
     run_all(path, args.jobs, cache, [r for p in fitted for r in realise(p, x_start[p])])
-    print("2. sensitivities", flush=True)
     sections = {section(p) for p in fitted}
-    centers = {sec: as_factors(p, x_start[p]) for sec, p in SENSITIVITY_INTERNODE.items() if sec in sections}
-    run_all(path, args.jobs, cache, sensitivity_runs(centers, args.resolution))
-    sens = sensitivities(cache, args.resolution, centers)
+    if no_fit:  # no fit step: no sensitivities either (the start set's are kept)
+        sens = {}
+    else:
+        print("2. sensitivities", flush=True)
+        centers = {sec: as_factors(p, x_start[p]) for sec, p in SENSITIVITY_INTERNODE.items() if sec in sections}
+        run_all(path, args.jobs, cache, sensitivity_runs(centers, args.resolution))
+        sens = sensitivities(cache, args.resolution, centers)
     if args.start:  # the sections not refitted keep their tables
         for sec, table in start_sensitivities(args.start).items():
             sens.setdefault(sec, table)
@@ -817,8 +921,27 @@ def main(argv=None):
         run_all(path, args.jobs, cache, [r for p in own_first for r in realise(p, x_set[p])])
         for p in own_first:
             history[p].insert(0, (x_set[p], measured_point(p, collect(cache, realise(p, x_set[p])))))
-    local = {p: sens[section(p)] for p in fitted}  # per internode, Broyden-updated
-    for it in range(args.iterations + 1):
+    candidates = {}  # p → names of the points after its start (the no-fit candidate step)
+    if no_fit:
+        print("3e. candidates at the start: " + ", ".join(f"IN-{p} " + "/".join(n for n, _, _ in c) for p, c in cands.items() if c), flush=True)
+        run_all(path, args.jobs, cache, [r for p in fitted for _, x, v in cands[p]
+                                         for r in point_runs(p, as_factors(p, x), args.resolution, yield_strain=v)])
+        for p in fitted:
+            start_eps = YIELD_STRAIN.get(p)
+            eps = [start_eps]
+            for _, x, v in cands[p]:
+                history[p].append((x, measured_point(p, collect(cache, point_runs(p, as_factors(p, x), args.resolution, yield_strain=v)))))
+                eps.append(start_eps if v is None else v)
+            candidates[p] = [n for n, _, _ in cands[p]]
+            chosen = history[p].index(best_point(history[p]))
+            print(f"  IN-{p}: " + ", ".join(f"{n} {point_score(h)}" for n, h in zip(
+                [f"start (yield {start_eps:g})" if start_eps else "start (elastic)"] + candidates[p], history[p])), flush=True)
+            if eps[chosen]:
+                YIELD_STRAIN[p] = eps[chosen]
+            else:
+                YIELD_STRAIN.pop(p, None)
+    local = {p: sens[section(p)] for p in fitted} if not no_fit else {}  # per internode, Broyden-updated
+    for it in range(args.iterations + 1 if not no_fit else 0):
         print(f"4.{it} fit and realise", flush=True)
         new = {p: fit_internode(p, history[p][-1][1], history[p][-1][0], local[p]) for p in fitted}
         run_all(path, args.jobs, cache, [r for p in fitted for r in realise(p, new[p])])
@@ -838,11 +961,11 @@ def main(argv=None):
     kept = (pathlib.Path(args.start).read_text(), [p for p in internodes if p not in fitted]) if args.start else None
     first_tag = "start" if args.start else "reference"
     # stored at the start set's own factors: its tables as they are (not re-derived at 6 digits)
-    verbatim = [p for p in fitted if best[p][0] == x_set[p]] if args.start else []
+    verbatim = [p for p in fitted if best[p][0] == x_set[p] and YIELD_STRAIN.get(p) == yield_set.get(p)] if args.start else []
     for p in fitted:
         k = next(i for i, h in enumerate(history[p]) if h is best[p])
-        print(f"  IN-{p}: stored {point_names(len(history[p]), first_tag, p in own_first)[k]} ({point_score(best[p])})", flush=True)
-    write_set(factors, ec, ed, sens, history, command, best, first_tag, chain, kept, own_first, verbatim)
+        print(f"  IN-{p}: stored {point_names(len(history[p]), first_tag, p in own_first, candidates.get(p, ()))[k]} ({point_score(best[p])})", flush=True)
+    write_set(factors, ec, ed, sens, history, command, best, first_tag, chain, kept, own_first, verbatim, candidates)
     return 0
 
 

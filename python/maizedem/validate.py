@@ -257,13 +257,19 @@ def curve_shape(metrics):
 
 
 def model_effects(set_name):
-    """Effects beyond the thesis's model that parameter set `set_name` switches on
-    (its `[model]` table)."""
+    """Effects beyond the thesis's model that parameter set `set_name` switches on (its
+    `[model]` table, and an elastic–plastic longitudinal skin where `[fit.IN-p]` has a
+    `skin_yield_strain`)."""
     path = measured.DATA / "parameters" / f"{set_name}.toml"
     with open(path, "rb") as f:
-        model = tomllib.load(f).get("model", {})
-    return [{"section_b_pith": "Section B pith (data/plant.toml [structure.section_B_pith])"}.get(k, k)
-            for k, v in model.items() if v is True]
+        t = tomllib.load(f)
+    out = [{"section_b_pith": "Section B pith (data/plant.toml [structure.section_B_pith])"}.get(k, k)
+           for k, v in t.get("model", {}).items() if v is True]
+    plastic = {p: f["skin_yield_strain"] for p in range(1, 11) if "skin_yield_strain" in (f := t.get("fit", {}).get(f"IN-{p}", {}))}
+    if plastic:
+        out.append("elastic–plastic longitudinal skin, the plastic hinge (yield strain " +
+                   ", ".join(f"IN-{p} {e:g}" for p, e in plastic.items()) + "; calibrate --skin-yield-strains)")
+    return out
 
 
 def main(argv=None):

@@ -344,3 +344,80 @@ def test_start_at_sets_the_named_factors_of_one_fitted_internode(monkeypatch):
             calibrate.start_at(x, [bad], [9, 10])
     with pytest.raises(SystemExit, match="has a start already"):
         calibrate.start_at(x, ["10:core=0.5", "10:skin_particles=0.5"], [9, 10])
+
+
+def test_skin_yield_candidate_is_written_and_read_back(monkeypatch, tmp_path):
+    """`--skin-yield-strains`: a candidate stored at the start factors writes IN-4's longitudinal
+    skin elastic–plastic (σ_y = ε_y E_B, the same rule as the runs' overrides), names the point
+    in the fit table, and a later `--start` reads the strain back; bad strains are refused."""
+    pith = calibrate.start_has_pith(calibrate.OUT_TOML)
+    monkeypatch.setattr(calibrate, "PITH", pith)
+    out = tmp_path / "set.toml"
+    monkeypatch.setattr(calibrate, "OUT_TOML", out)
+    monkeypatch.setattr(calibrate, "YIELD_STRAIN", {4: 0.045})
+    start = REPO / "data" / "parameters" / "calibrated-coarse.toml"
+    text = start.read_text()
+    x, ec, ed, chain = calibrate.previous_fit(start)
+    elastic = {("TB", "DoP", "mm"): (16.6, 6.57)}
+    plastic = {("TB", "DoP", "mm"): (6.8, 6.57)}
+    history = {4: [(x[4], elastic), (x[4], plastic)]}
+    best = {4: history[4][1]}
+    factors = {p: dict(zip(calibrate.groups(calibrate.section(p)), x[p])) for p in range(1, 11)}
+    calibrate.write_set(factors, ec, ed, {}, history, "python -m maizedem.calibrate --test", best, "start", chain,
+                        (text, [p for p in range(1, 11) if p != 4]), [], [], {4: ["skin_yield_0p045"]})
+    written = tomllib.loads(out.read_text())
+    sl = written["internode"]["IN-4"]["skin_longitudinal"]
+    assert math.isclose(sl["plastic"]["yield_stress"], 0.045 * sl["youngs_modulus"], rel_tol=1e-5)
+    assert sl["plastic"]["hardening_modulus"] == 0.0
+    assert "plastic" not in written["internode"]["IN-5"]["skin_longitudinal"]
+    fit4 = written["fit"]["IN-4"]
+    assert fit4["skin_yield_strain"] == 0.045
+    assert set(k for k in fit4 if k.startswith("residuals_pct")) == {"residuals_pct_start", "residuals_pct_skin_yield_0p045_stored"}
+    assert calibrate.start_yield_strains(out) == {4: 0.045}
+    k4 = {g: math.exp(v) for g, v in factors[4].items()}
+    y = calibrate.entries(4, k4)["bond_class.skin_longitudinal.IN-4.yield_stress"]
+    assert math.isclose(y, sl["plastic"]["yield_stress"], rel_tol=1e-5)
+    assert "yield_stress" not in "".join(calibrate.entries(4, k4, yield_strain=0.0))  # 0 = elastic
+    for argv, why in ((["--skin-yield-strains", "0.045"], "needs --start"),
+                      (["--start", str(start), "--skin-yield-strains", "0.045,x"], "give yield strains"),
+                      (["--start", str(start), "--skin-yield-strains", "0.045,1.5"], "between 0 and 1"),
+                      (["--start", str(start), "--skin-yield-strains", "0.045", "--start-at", "4:core=1"], "a step of its own")):
+        with pytest.raises(SystemExit, match=why):
+            calibrate.main(argv)
+
+
+def test_shipped_plastic_skins_follow_their_yield_strains():
+    """Every internode of the shipped set with a `skin_yield_strain` has σ_y = ε_y E_B in its
+    longitudinal skin table, and the others are elastic."""
+    shipped = tomllib.loads(calibrate.OUT_TOML.read_text())
+    strains = calibrate.start_yield_strains(calibrate.OUT_TOML)
+    for p in range(1, 11):
+        sl = shipped["internode"][f"IN-{p}"]["skin_longitudinal"]
+        if p in strains:
+            assert math.isclose(sl["plastic"]["yield_stress"], strains[p] * sl["youngs_modulus"], rel_tol=1e-5), p
+        else:
+            assert "plastic" not in sl, p
+
+
+def test_try_points_are_candidates_with_their_own_factors_and_yield(monkeypatch):
+    """`--try 9:core=0.425,skin_yield_strain=0.03` and `--skin-yield-strains 0.045`: IN-9's
+    candidates are the grid point at its start factors, then the tried point (core set, the
+    other groups from the start), named in TRIED; a tried strain outside 0…1 or a group of
+    the other section is refused."""
+    monkeypatch.setattr(calibrate, "PITH", True)
+    monkeypatch.setattr(calibrate, "TRIED", {})
+    names = calibrate.groups("B")
+    x = {p: [0.1 * p] * len(calibrate.groups(calibrate.section(p))) for p in range(1, 11)}
+    c = calibrate.candidate_points(x, [0.045], ["9:core=0.425,skin_yield_strain=0.03", "9:skin_particles=0.5"], [9, 10])
+    assert [n for n, _, _ in c[9]] == ["skin_yield_0p045", "try_1", "try_2"]
+    assert [n for n, _, _ in c[10]] == ["skin_yield_0p045"] and c[10][0][1] == x[10] and c[10][0][2] == 0.045
+    _, x1, e1 = c[9][1]
+    i = names.index("core")
+    assert math.isclose(math.exp(x1[i]), 0.425, rel_tol=1e-12) and e1 == 0.03
+    assert [v for k, v in enumerate(x1) if k != i] == [0.9] * (len(names) - 1)
+    assert c[9][2][2] is None  # no strain given: the start set's
+    assert calibrate.TRIED[9] == {"try_1": "9:core=0.425,skin_yield_strain=0.03", "try_2": "9:skin_particles=0.5"}
+    for bad, why in (("9:skin_yield_strain=1.2", "a strain from 0"), ("9:skin_geometry_contact=2", "not a group"),
+                     ("4:core=0.5", "not fitted")):
+        with pytest.raises(SystemExit, match=why):
+            calibrate.candidate_points(x, [], [bad], [9, 10])

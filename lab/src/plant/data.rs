@@ -16,7 +16,7 @@ use std::collections::BTreeMap;
 use serde::Deserialize;
 
 use crate::error::{LabError, Result};
-use crate::scenario::{BondClassDef, InfWord, InteractionDef, MaterialDef, Strength};
+use crate::scenario::{BondClassDef, InfWord, InteractionDef, MaterialDef, PlasticDef, Strength};
 
 const PLANT_TOML: &str = include_str!("../../../data/plant.toml");
 const REFERENCE_TOML: &str = include_str!("../../../data/parameters/reference.toml");
@@ -390,6 +390,10 @@ struct BondRaw {
     shear_strength: Strength,
     #[serde(default)]
     strength_cov: [f64; 3],
+    /// The elastic–plastic law (`plastic = { yield_stress, hardening_modulus }`); absent =
+    /// elastic, as in Tables 5.4, 5.5.
+    #[serde(default)]
+    plastic: Option<PlasticDef>,
 }
 
 #[derive(Clone, Deserialize)]
@@ -728,7 +732,7 @@ impl ParameterSet {
             shear_strength: raw.shear_strength,
             strength_cov: raw.strength_cov,
             damping: self.global_damping,
-            plastic: None,
+            plastic: raw.plastic.clone(),
         })
     }
 
@@ -777,5 +781,22 @@ mod tests {
             assert_eq!(i.modulus_scale, want, "{:?}", i.materials);
         }
         assert_eq!(inter.iter().filter(|i| i.modulus_scale == 10.0).count(), 2, "skin–steel and skin–PE");
+    }
+
+    /// `plastic = { … }` in an internode's bond table makes that class (and only it)
+    /// elastic–plastic; a misspelt field is refused, not dropped.
+    #[test]
+    fn an_internode_bond_table_can_carry_the_plastic_law() {
+        let head = "[internode.IN-4.skin_longitudinal]\n";
+        assert!(CALIBRATED_COARSE_TOML.contains(head));
+        let with = |line: &str| CALIBRATED_COARSE_TOML.replacen(head, &format!("{head}{line}\n"), 1);
+        let text = with("plastic = { yield_stress = 1.4e7, hardening_modulus = -1.0e6 }");
+        let file: SetFile = toml::from_str(&text).unwrap();
+        let set = ParameterSet { name: "calibrated-coarse".into(), eta: 1.0, global_damping: 0.0, dt: 0.0, file };
+        let pl = set.bond_class(BondKind::SkinLongitudinal, 4).unwrap().plastic.expect("IN-4 skin_longitudinal is plastic");
+        assert_eq!((pl.yield_stress, pl.hardening_modulus, pl.axial, pl.bending), (1.4e7, -1.0e6, true, true));
+        assert!(set.bond_class(BondKind::SkinTransversal, 4).unwrap().plastic.is_none());
+        assert_ne!(set.bond_class(BondKind::SkinLongitudinal, 5).unwrap().plastic.map(|p| p.yield_stress), Some(1.4e7), "IN-4's law only");
+        assert!(toml::from_str::<SetFile>(&with("plastic = { yield_strees = 1.4e7 }")).is_err());
     }
 }
