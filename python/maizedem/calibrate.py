@@ -647,6 +647,33 @@ def toml_tables(text, name):
     return out
 
 
+def plastic_line(p, e_b):
+    """The `plastic = {...}` line of internode p's skin_longitudinal table at YIELD_STRAIN[p]."""
+    return (f"plastic = {{ yield_stress = {toml_float(YIELD_STRAIN[p] * e_b)}, hardening_modulus = 0.0 }}  "
+            f"# ours (7.3: the missing plastic hinge): yield strain {YIELD_STRAIN[p]:g} x E_B, no hardening")
+
+
+def with_yield(block, p, start_text):
+    """Internode p's tables as the start set wrote them (`block`, lines), its skin_longitudinal
+    `plastic` line replaced by the one of YIELD_STRAIN[p] (or dropped: elastic)."""
+    e_b = tomllib.loads(start_text)["internode"][f"IN-{p}"]["skin_longitudinal"]["youngs_modulus"]
+    out, inside = [], False
+    for line in block:
+        if line.startswith("["):
+            if inside and p in YIELD_STRAIN:
+                while out and not out[-1].strip():
+                    out.pop()
+                out += [plastic_line(p, e_b), ""]
+            inside = line.strip() == f"[internode.IN-{p}.skin_longitudinal]"
+        if not (inside and line.startswith("plastic")):
+            out.append(line)
+    if inside and p in YIELD_STRAIN:
+        while out and not out[-1].strip():
+            out.pop()
+        out += [plastic_line(p, e_b), ""]
+    return out
+
+
 def point_names(n, first_tag, own_first, candidates=()):
     """Names of the n points of an internode's history: [start_set,] first_tag, [candidates,]
     iteration_0, … (`own_first`: the history begins with the start set's own point;
@@ -702,8 +729,11 @@ def write_set(factors, ec, ed, sens, history, command, best, first_tag="referenc
             lines += ec_table(sheet, key, ec[sheet]) + [""]
     start_text, not_fitted = kept or ("", ())
     for p in sorted(factors):
-        if p in not_fitted or p in verbatim:
+        if p in not_fitted:
             lines += toml_tables(start_text, f"internode.IN-{p}")
+            continue
+        if p in verbatim:  # the start set's text, with this fit's yield strain
+            lines += with_yield(toml_tables(start_text, f"internode.IN-{p}"), p, start_text)
             continue
         k = {g: math.exp(x) for g, x in factors[p].items()}
         e_skin = k.get("skin_particles", 1.0) * REF["material"]["stalk_skin"]["youngs_modulus"]
@@ -728,10 +758,8 @@ def write_set(factors, ec, ed, sens, history, command, best, first_tag="referenc
                 lines.append(f"{f} = {fmt(values.get(f'bond_class.{cls}.IN-{p}.{f}', r[f]))}")
             for f in ("poisson_ratio", "strength_cov", "radius_multiplier"):
                 lines.append(f"{f} = {fmt(r[f])}")
-            y = values.get(f"bond_class.{cls}.IN-{p}.yield_stress")
-            if y is not None:
-                lines.append(f"plastic = {{ yield_stress = {toml_float(y)}, hardening_modulus = 0.0 }}  "
-                             f"# ours (7.3: the missing plastic hinge): yield strain {YIELD_STRAIN[p]:g} x E_B, no hardening")
+            if cls == "skin_longitudinal" and p in YIELD_STRAIN:
+                lines.append(plastic_line(p, values.get(f"bond_class.{cls}.IN-{p}.youngs_modulus", r["youngs_modulus"])))
             lines.append("")
     lines += ["[fit]", f"command = {fmt(command)}"]
     if chain:  # a warm start: the commands that made the start set, oldest first
@@ -856,15 +884,13 @@ def main(argv=None):
     if args.start:
         x_start, ec, ed, chain = previous_fit(args.start)
         x_set = x_start  # the start set's own factors
-        yield_set = start_yield_strains(args.start)
-        YIELD_STRAIN.update(yield_set)
+        YIELD_STRAIN.update(start_yield_strains(args.start))
         if args.tool_contact_at_reference:
             x_start = tool_contact_at_reference(x_start, fitted)
         x_start = start_at(x_start, args.start_at, fitted)
         cands = candidate_points(x_start, yield_grid, args.try_points, fitted) if no_fit else {}
     else:
         x_start, chain = {p: [0.0] * len(groups(section(p))) for p in internodes}, []
-        yield_set = {}
 
     def as_factors(p, x):
         return {g: math.exp(v) for g, v in zip(groups(section(p)), x)} if any(x) else {}
@@ -961,7 +987,7 @@ def main(argv=None):
     kept = (pathlib.Path(args.start).read_text(), [p for p in internodes if p not in fitted]) if args.start else None
     first_tag = "start" if args.start else "reference"
     # stored at the start set's own factors: its tables as they are (not re-derived at 6 digits)
-    verbatim = [p for p in fitted if best[p][0] == x_set[p] and YIELD_STRAIN.get(p) == yield_set.get(p)] if args.start else []
+    verbatim = [p for p in fitted if best[p][0] == x_set[p]] if args.start else []
     for p in fitted:
         k = next(i for i, h in enumerate(history[p]) if h is best[p])
         print(f"  IN-{p}: stored {point_names(len(history[p]), first_tag, p in own_first, candidates.get(p, ()))[k]} ({point_score(best[p])})", flush=True)
