@@ -304,6 +304,7 @@ def test_a_start_set_point_that_wins_is_written_back_verbatim(monkeypatch, tmp_p
     text = start.read_text().replace("[internode.IN-4]\n", "[internode.IN-4]\n# as the start set wrote it\n", 1)
     assert "# as the start set wrote it" in text
     x, ec, ed, chain = calibrate.previous_fit(start)
+    monkeypatch.setattr(calibrate, "YIELD_STRAIN", calibrate.start_yield_strains(start))  # as main() reads them
     moved = calibrate.tool_contact_at_reference(x, [4])
     own = {("SC", "work", "J"): (6.0, 6.27)}
     changed = {("SC", "work", "J"): (9.0, 6.27)}
@@ -373,7 +374,7 @@ def test_skin_yield_candidate_is_written_and_read_back(monkeypatch, tmp_path):
     fit4 = written["fit"]["IN-4"]
     assert fit4["skin_yield_strain"] == 0.045
     assert set(k for k in fit4 if k.startswith("residuals_pct")) == {"residuals_pct_start", "residuals_pct_skin_yield_0p045_stored"}
-    assert calibrate.start_yield_strains(out) == {4: 0.045}
+    assert calibrate.start_yield_strains(out) == {**calibrate.start_yield_strains(start), 4: 0.045}  # the others kept
     k4 = {g: math.exp(v) for g, v in factors[4].items()}
     y = calibrate.entries(4, k4)["bond_class.skin_longitudinal.IN-4.yield_stress"]
     assert math.isclose(y, sl["plastic"]["yield_stress"], rel_tol=1e-5)
