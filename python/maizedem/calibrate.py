@@ -4,7 +4,8 @@ scipy, through the MaizeLab FMU (fmpy). Writes data/parameters/calibrated-coarse
     python -m maizedem.calibrate [--iterations 2] [--jobs 2] [--start SET.toml] [--pith]
                                  [--internodes 6,7,8,9,10] [--neighbour-starts | --tool-contact-at-reference]
                                  [--start-at P:GROUP=K,...] [--loss linear|soft_l1|huber|cauchy]
-    python -m maizedem.calibrate --start SET.toml --skin-yield-strains 0.045,0.022 [--internodes ...]
+    python -m maizedem.calibrate --start SET.toml [--skin-yield-strains 0.045,0.022] [--try P:GROUP=K,...[,skin_yield_strain=E]]
+                                 [--internodes ...]
     python -m maizedem.calibrate --ec-only
 
 Why a calibration: the reference set (Tables 5.4, 5.5) was calibrated by the thesis for its

@@ -787,16 +787,22 @@ mod tests {
     /// elastic–plastic; a misspelt field is refused, not dropped.
     #[test]
     fn an_internode_bond_table_can_carry_the_plastic_law() {
+        // the shipped set without its own plastic lines, then one for IN-4
+        let elastic: String = CALIBRATED_COARSE_TOML.lines().filter(|l| !l.starts_with("plastic = ")).map(|l| format!("{l}\n")).collect();
         let head = "[internode.IN-4.skin_longitudinal]\n";
-        assert!(CALIBRATED_COARSE_TOML.contains(head));
-        let with = |line: &str| CALIBRATED_COARSE_TOML.replacen(head, &format!("{head}{line}\n"), 1);
+        assert!(elastic.contains(head));
+        let with = |line: &str| elastic.replacen(head, &format!("{head}{line}\n"), 1);
         let text = with("plastic = { yield_stress = 1.4e7, hardening_modulus = -1.0e6 }");
         let file: SetFile = toml::from_str(&text).unwrap();
         let set = ParameterSet { name: "calibrated-coarse".into(), eta: 1.0, global_damping: 0.0, dt: 0.0, file };
         let pl = set.bond_class(BondKind::SkinLongitudinal, 4).unwrap().plastic.expect("IN-4 skin_longitudinal is plastic");
         assert_eq!((pl.yield_stress, pl.hardening_modulus, pl.axial, pl.bending), (1.4e7, -1.0e6, true, true));
         assert!(set.bond_class(BondKind::SkinTransversal, 4).unwrap().plastic.is_none());
-        assert_ne!(set.bond_class(BondKind::SkinLongitudinal, 5).unwrap().plastic.map(|p| p.yield_stress), Some(1.4e7), "IN-4's law only");
+        assert!(set.bond_class(BondKind::SkinLongitudinal, 5).unwrap().plastic.is_none(), "IN-4's law only");
         assert!(toml::from_str::<SetFile>(&with("plastic = { yield_strees = 1.4e7 }")).is_err());
+        // the shipped set: every plastic line reaches its internode's class
+        let shipped = ParameterSet::load("calibrated-coarse").unwrap();
+        let plastic = (1..=10).filter(|&p| shipped.bond_class(BondKind::SkinLongitudinal, p).unwrap().plastic.is_some()).count();
+        assert_eq!(plastic, CALIBRATED_COARSE_TOML.lines().filter(|l| l.starts_with("plastic = ")).count());
     }
 }
