@@ -659,20 +659,20 @@ def with_yield(block, p, start_text):
     `plastic` line replaced by the one of YIELD_STRAIN[p] (or dropped: elastic)."""
     e_b = tomllib.loads(start_text)["internode"][f"IN-{p}"]["skin_longitudinal"]["youngs_modulus"]
     out, inside = [], False
-    for line in block:
+
+    def close_table():  # the plastic line goes last in the skin_longitudinal table
+        if inside and p in YIELD_STRAIN:
+            while out and not out[-1].strip():
+                out.pop()
+            out.extend([plastic_line(p, e_b), ""])
+
+    for line in block + ["["]:  # a sentinel header closes the last table
         if line.startswith("["):
-            if inside and p in YIELD_STRAIN:
-                while out and not out[-1].strip():
-                    out.pop()
-                out += [plastic_line(p, e_b), ""]
+            close_table()
             inside = line.strip() == f"[internode.IN-{p}.skin_longitudinal]"
         if not (inside and line.startswith("plastic")):
             out.append(line)
-    if inside and p in YIELD_STRAIN:
-        while out and not out[-1].strip():
-            out.pop()
-        out += [plastic_line(p, e_b), ""]
-    return out
+    return out[:-1]
 
 
 def point_names(n, first_tag, own_first, candidates=()):
