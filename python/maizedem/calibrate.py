@@ -4,7 +4,7 @@ scipy, through the MaizeLab FMU (fmpy). Writes data/parameters/calibrated-coarse
     python -m maizedem.calibrate [--iterations 2] [--jobs 2] [--start SET.toml] [--pith]
                                  [--internodes 6,7,8,9,10] [--neighbour-starts | --tool-contact-at-reference]
                                  [--start-at P:GROUP=K,...] [--loss linear|soft_l1|huber|cauchy]
-    python -m maizedem.calibrate --start SET.toml [--skin-yield-strains 0.045,0.022] [--try P:GROUP=K,...[,skin_yield_strain=E]]
+    python -m maizedem.calibrate --start SET.toml [--skin-yield-strains 0.045,0.022] [--try P:GROUP=K,...[,skin_yield_strain=E][,skin_hardening=H]]
                                  [--internodes ...]
     python -m maizedem.calibrate --ec-only
 
@@ -56,8 +56,9 @@ internode is run at its start factors with its skin_longitudinal bonds elastic�
 best (`best_point`) of these points and its start point. The set writes `plastic = {...}` in
 the internode's skin_longitudinal table and `skin_yield_strain` in `[fit.IN-p]`; a later
 `--start` fit keeps each internode's yield strain and fits the factors around it.
-`--try P:GROUP=K,...[,skin_yield_strain=E]` (with `--start`, repeatable) adds one more such
-candidate for internode P: its start point with those factors (and yield strain) changed,
+`--try P:GROUP=K,...[,skin_yield_strain=E][,skin_hardening=H]` (with `--start`, repeatable) adds
+one more such candidate for internode P: its start point with those factors (and yield strain,
+and the hinge's plastic modulus H x E_B: H < 0 softens, written as `skin_hardening`) changed,
 e.g. a probed point the linearised fit does not reach; with either option there is no fit
 step, and each tried text is written as `tried` in `[fit.IN-p]`.
 
@@ -125,6 +126,11 @@ PULL = 0.05
 # σ_y = ε_y E_B. Absent = elastic (Table 5.4). Set once by main() (from the start set, and
 # by the candidate step).
 YIELD_STRAIN = {}
+# The hinge's plastic modulus as a fraction of E_B (`--try P:...,skin_hardening=h`): p → h,
+# H = h E_B, h < 0 softens (the hinge loses strength with plastic flow, down to zero: the
+# collapsed V-zone of a brittle upper internode, whose TB force falls after its first peak);
+# absent = 0, perfectly plastic. Only with a yield strain. Set once by main(), as YIELD_STRAIN.
+SKIN_HARDENING = {}
 # The least-squares loss of the fit step (`--loss`): "linear" (plain least squares, the fits up
 # to fit 8) or a robust one of scipy.optimize.least_squares, which turns from quadratic to
 # slower growth at LOSS_SCALE = ln 1.15, the report's 15 % band: a metric the coarse model cannot
@@ -151,10 +157,10 @@ def bond_ref(cls):
     return REF["bond_class"][cls]
 
 
-def entries(p, factors, yield_strain=None):
+def entries(p, factors, yield_strain=None, hardening=None):
     """Override entries {name: value} of internode p for group factors {group: k}, and the
     yield stress of its skin_longitudinal bonds at `yield_strain` (default: YIELD_STRAIN[p];
-    0 = elastic)."""
+    0 = elastic) with plastic modulus `hardening` x E_B (default: SKIN_HARDENING[p], else 0)."""
     out = {}
 
     def bond(cls, fields, k):
@@ -182,9 +188,12 @@ def entries(p, factors, yield_strain=None):
         else:
             raise ValueError(g)
     eps = YIELD_STRAIN.get(p) if yield_strain is None else yield_strain
-    if eps:  # the elastic–plastic skin: σ_y = ε_y E_B of this internode's longitudinal bonds
-        e_b = f"bond_class.skin_longitudinal.IN-{p}.youngs_modulus"
-        out[f"bond_class.skin_longitudinal.IN-{p}.yield_stress"] = eps * out.get(e_b, bond_ref("skin_longitudinal")["youngs_modulus"])
+    h = SKIN_HARDENING.get(p, 0.0) if hardening is None else hardening
+    if eps:  # the elastic–plastic skin: σ_y = ε_y E_B, H = h E_B of this internode's longitudinal bonds
+        e_b = out.get(f"bond_class.skin_longitudinal.IN-{p}.youngs_modulus", bond_ref("skin_longitudinal")["youngs_modulus"])
+        out[f"bond_class.skin_longitudinal.IN-{p}.yield_stress"] = eps * e_b
+        if h:
+            out[f"bond_class.skin_longitudinal.IN-{p}.hardening_modulus"] = h * e_b
     return out
 
 
@@ -264,9 +273,9 @@ def values(cache, s, o):
     return out
 
 
-def point_runs(p, factors, resolution, dc_everywhere=False, yield_strain=None):
+def point_runs(p, factors, resolution, dc_everywhere=False, yield_strain=None, hardening=None):
     """The runs of one fitted point: SC, LC, TB; DC where it is measured (or always)."""
-    o = override_text(entries(p, factors, yield_strain))
+    o = override_text(entries(p, factors, yield_strain, hardening))
     exps = [e for e in EXPERIMENTS if e != "DC" or dc_everywhere or p in DC_INTERNODES]
     return [(spec(e, p, resolution), o) for e in exps]
 
@@ -476,9 +485,10 @@ def tool_contact_at_reference(x_start, fitted):
 
 
 def parse_point(option, spec, x_start, fitted, allow_yield=False):
-    """`P:GROUP=K[,GROUP=K…]` of `option` → (p, x, ε): internode p's ln k with those group
+    """`P:GROUP=K[,GROUP=K…]` of `option` → (p, x, ε, h): internode p's ln k with those group
     factors (its other groups from `x_start`), and with `allow_yield` a `skin_yield_strain=E`
-    among them (0 = elastic; None when not given: the start set's)."""
+    (0 = elastic) and a `skin_hardening=H` (the hinge's plastic modulus / E_B, > −1; < 0
+    softens) among them (each None when not given: the start set's)."""
     p_text, sep, assigns = spec.partition(":")
     try:
         p = int(p_text.strip().removeprefix("IN-"))
@@ -489,7 +499,7 @@ def parse_point(option, spec, x_start, fitted, allow_yield=False):
     if p not in fitted:
         raise SystemExit(f"{option} {spec}: IN-{p} is not fitted (--internodes)")
     names = groups(section(p))
-    x, eps = list(x_start[p]), None
+    x, eps, h = list(x_start[p]), None, None
     for a in assigns.split(","):
         g, _, k_text = (v.strip() for v in a.partition("="))
         try:
@@ -501,15 +511,20 @@ def parse_point(option, spec, x_start, fitted, allow_yield=False):
                 raise SystemExit(f"{option} {spec}: skin_yield_strain = {k_text!r}: a strain from 0 (elastic) to below 1")
             eps = k
             continue
+        if allow_yield and g == "skin_hardening":
+            if not -1.0 < k < 1.0:  # H > −E_B (bond/plasticity.rs)
+                raise SystemExit(f"{option} {spec}: skin_hardening = {k_text!r}: a plastic modulus / E_B above -1 and below 1")
+            h = k
+            continue
         if g not in names:
             raise SystemExit(f"{option} {spec}: {g!r} is not a group of Section {section(p)} ({', '.join(names)}"
-                             + (", or skin_yield_strain" if allow_yield else "") + ")")
+                             + (", or skin_yield_strain, skin_hardening" if allow_yield else "") + ")")
         lo, hi = GROUP_BOUNDS.get(g, BOUNDS)
         if not (k > 0 and lo <= math.log(k) <= hi):
             raise SystemExit(f"{option} {spec}: {g} = {k_text!r}: a factor must be a number within its bounds "
                              f"{math.exp(lo):.3g}…{math.exp(hi):.3g}")
         x[names.index(g)] = math.log(k)
-    return p, x, eps
+    return p, x, eps, h
 
 
 def start_at(x_start, specs, fitted):
@@ -519,7 +534,7 @@ def start_at(x_start, specs, fitted):
     reference's), and the start set's is ductile (docs/calibration.md)."""
     out = dict(x_start)
     for spec in specs:
-        p, x, _ = parse_point("--start-at", spec, out, fitted)
+        p, x, *_ = parse_point("--start-at", spec, out, fitted)
         if p in START_FROM:
             raise SystemExit(f"--start-at {spec}: IN-{p} has a start already ({START_FROM[p]})")
         out[p] = x
@@ -528,14 +543,17 @@ def start_at(x_start, specs, fitted):
 
 
 def candidate_points(x_start, yield_grid, tries, fitted):
-    """The points a no-fit step runs besides each fitted internode's start: {p: [(name, x, ε)]},
+    """The points a no-fit step runs besides each fitted internode's start: {p: [(name, x, ε, h)]},
     first the `--skin-yield-strains` grid at the start factors (`skin_yield_<ε>`), then p's
-    `--try` points in order (`try_<n>`; ε None = the start set's yield strain)."""
-    out = {p: [(f"skin_yield_{v:g}".replace(".", "p"), x_start[p], v) for v in yield_grid] for p in fitted}  # bare TOML keys
+    `--try` points in order (`try_<n>`; ε, h None = the start set's yield strain, hardening).
+    A hardening needs a yield strain (given, or the start set's)."""
+    out = {p: [(f"skin_yield_{v:g}".replace(".", "p"), x_start[p], v, None) for v in yield_grid] for p in fitted}  # bare TOML keys
     for spec in tries:
-        p, x, eps = parse_point("--try", spec, x_start, fitted, allow_yield=True)
-        n = sum(name.startswith("try_") for name, _, _ in out[p]) + 1
-        out[p].append((f"try_{n}", x, eps))
+        p, x, eps, h = parse_point("--try", spec, x_start, fitted, allow_yield=True)
+        if h and not (YIELD_STRAIN.get(p) if eps is None else eps):
+            raise SystemExit(f"--try {spec}: skin_hardening needs a yield strain (skin_yield_strain=E; IN-{p}'s start is elastic)")
+        n = sum(name.startswith("try_") for name, *_ in out[p]) + 1
+        out[p].append((f"try_{n}", x, eps, h))
         TRIED.setdefault(p, {})[f"try_{n}"] = spec.strip()
     return out
 
@@ -546,13 +564,13 @@ def start_has_pith(path):
         return bool(tomllib.load(f).get("model", {}).get("section_b_pith", False))
 
 
-def start_yield_strains(path):
+def start_yield_strains(path, key="skin_yield_strain"):
     """{p: ε_y} of the internodes whose skin is elastic–plastic in a fitted set
-    (`[fit.IN-p] skin_yield_strain`)."""
+    (`[fit.IN-p] skin_yield_strain`; key="skin_hardening": {p: h} of those whose hinge hardens
+    or softens)."""
     with open(path, "rb") as f:
         t = tomllib.load(f)
-    return {p: t["fit"][f"IN-{p}"]["skin_yield_strain"] for p in range(1, 11)
-            if "skin_yield_strain" in t.get("fit", {}).get(f"IN-{p}", {})}
+    return {p: t["fit"][f"IN-{p}"][key] for p in range(1, 11) if key in t.get("fit", {}).get(f"IN-{p}", {})}
 
 
 def previous_fit(path):
@@ -649,9 +667,12 @@ def toml_tables(text, name):
 
 
 def plastic_line(p, e_b):
-    """The `plastic = {...}` line of internode p's skin_longitudinal table at YIELD_STRAIN[p]."""
-    return (f"plastic = {{ yield_stress = {toml_float(YIELD_STRAIN[p] * e_b)}, hardening_modulus = 0.0 }}  "
-            f"# ours (7.3: the missing plastic hinge): yield strain {YIELD_STRAIN[p]:g} x E_B, no hardening")
+    """The `plastic = {...}` line of internode p's skin_longitudinal table at YIELD_STRAIN[p]
+    (and SKIN_HARDENING[p])."""
+    h = SKIN_HARDENING.get(p, 0.0)
+    return (f"plastic = {{ yield_stress = {toml_float(YIELD_STRAIN[p] * e_b)}, hardening_modulus = {toml_float(h * e_b)} }}  "
+            f"# ours (7.3: the missing plastic hinge): yield strain {YIELD_STRAIN[p]:g} x E_B, "
+            + (f"{'softening' if h < 0 else 'hardening'} {h:g} x E_B" if h else "no hardening"))
 
 
 def with_yield(block, p, start_text):
@@ -788,6 +809,8 @@ def write_set(factors, ec, ed, sens, history, command, best, first_tag="referenc
         lines.append("factors = { " + ", ".join(f"{g} = {toml_float(math.exp(x))}" for g, x in factors[p].items()) + " }")
         if p in YIELD_STRAIN:
             lines.append(f"skin_yield_strain = {toml_float(YIELD_STRAIN[p])}")
+            if p in SKIN_HARDENING:
+                lines.append(f"skin_hardening = {toml_float(SKIN_HARDENING[p])}")
         if first_tag == "start":  # the point the fit started from (the previous set), to reproduce it
             x0 = history[p][1 if p in own_first else 0][0]
             lines.append("factors_start = { " + ", ".join(f"{g} = {toml_float(math.exp(x))}" for g, x in zip(groups(section(p)), x0)) + " }")
@@ -831,7 +854,8 @@ def main(argv=None):
                     "(best_point) of these and its start point")
     ap.add_argument("--try", dest="try_points", action="append", default=[], metavar="P:GROUP=K,...",
                     help="with --start, instead of the fit step: also run internode P at these group factors (the others "
-                    "from the start set; skin_yield_strain=E sets its yield strain, 0 elastic) as a candidate for its "
+                    "from the start set; skin_yield_strain=E sets its yield strain, 0 elastic; skin_hardening=H its plastic "
+                    "modulus / E_B, < 0 softens) as a candidate for its "
                     "stored point; repeatable, also per internode; combines with --skin-yield-strains")
     ap.add_argument("--ec-only", action="store_true", help="refit only the ear-sheet restitutions (EC) and rewrite those "
                     "tables of data/parameters/calibrated-coarse.toml in place")
@@ -886,6 +910,7 @@ def main(argv=None):
         x_start, ec, ed, chain = previous_fit(args.start)
         x_set = x_start  # the start set's own factors
         YIELD_STRAIN.update(start_yield_strains(args.start))
+        SKIN_HARDENING.update(start_yield_strains(args.start, "skin_hardening"))
         if args.tool_contact_at_reference:
             x_start = tool_contact_at_reference(x_start, fitted)
         x_start = start_at(x_start, args.start_at, fitted)
@@ -950,23 +975,28 @@ def main(argv=None):
             history[p].insert(0, (x_set[p], measured_point(p, collect(cache, realise(p, x_set[p])))))
     candidates = {}  # p → names of the points after its start (the no-fit candidate step)
     if no_fit:
-        print("3e. candidates at the start: " + ", ".join(f"IN-{p} " + "/".join(n for n, _, _ in c) for p, c in cands.items() if c), flush=True)
-        run_all(path, args.jobs, cache, [r for p in fitted for _, x, v in cands[p]
-                                         for r in point_runs(p, as_factors(p, x), args.resolution, yield_strain=v)])
+        print("3e. candidates at the start: " + ", ".join(f"IN-{p} " + "/".join(c[0] for c in cs) for p, cs in cands.items() if cs), flush=True)
+        run_all(path, args.jobs, cache, [r for p in fitted for _, x, v, h in cands[p]
+                                         for r in point_runs(p, as_factors(p, x), args.resolution, yield_strain=v, hardening=h)])
         for p in fitted:
-            start_eps = YIELD_STRAIN.get(p)
-            eps = [start_eps]
-            for _, x, v in cands[p]:
-                history[p].append((x, measured_point(p, collect(cache, point_runs(p, as_factors(p, x), args.resolution, yield_strain=v)))))
-                eps.append(start_eps if v is None else v)
-            candidates[p] = [n for n, _, _ in cands[p]]
+            start_plastic = (YIELD_STRAIN.get(p), SKIN_HARDENING.get(p))
+            plastic = [start_plastic]  # (ε, h) of each point of the history
+            for _, x, v, h in cands[p]:
+                history[p].append((x, measured_point(p, collect(cache, point_runs(p, as_factors(p, x), args.resolution,
+                                                                                  yield_strain=v, hardening=h)))))
+                plastic.append((start_plastic[0] if v is None else v, start_plastic[1] if h is None else h))
+            candidates[p] = [c[0] for c in cands[p]]
             chosen = history[p].index(best_point(history[p]))
-            print(f"  IN-{p}: " + ", ".join(f"{n} {point_score(h)}" for n, h in zip(
-                [f"start (yield {start_eps:g})" if start_eps else "start (elastic)"] + candidates[p], history[p])), flush=True)
-            if eps[chosen]:
-                YIELD_STRAIN[p] = eps[chosen]
-            else:
-                YIELD_STRAIN.pop(p, None)
+            start_name = "start (elastic)" if not start_plastic[0] else (
+                f"start (yield {start_plastic[0]:g}" + (f", hardening {start_plastic[1]:g})" if start_plastic[1] else ")"))
+            print(f"  IN-{p}: " + ", ".join(f"{n} {point_score(h)}" for n, h in zip([start_name] + candidates[p], history[p])), flush=True)
+            eps, h = plastic[chosen]
+            YIELD_STRAIN.pop(p, None)
+            SKIN_HARDENING.pop(p, None)
+            if eps:
+                YIELD_STRAIN[p] = eps
+                if h:
+                    SKIN_HARDENING[p] = h
     local = {p: sens[section(p)] for p in fitted} if not no_fit else {}  # per internode, Broyden-updated
     for it in range(args.iterations + 1 if not no_fit else 0):
         print(f"4.{it} fit and realise", flush=True)

@@ -265,10 +265,12 @@ def model_effects(set_name):
         t = tomllib.load(f)
     out = [{"section_b_pith": "Section B pith (data/plant.toml [structure.section_B_pith])"}.get(k, k)
            for k, v in t.get("model", {}).items() if v is True]
-    plastic = {p: f["skin_yield_strain"] for p in range(1, 11) if "skin_yield_strain" in (f := t.get("fit", {}).get(f"IN-{p}", {}))}
-    if plastic:
-        out.append("elastic–plastic longitudinal skin, the plastic hinge (yield strain " +
-                   ", ".join(f"IN-{p} {e:g}" for p, e in plastic.items()) + "; calibrate --skin-yield-strains)")
+    fits = {p: f for p in range(1, 11) if "skin_yield_strain" in (f := t.get("fit", {}).get(f"IN-{p}", {}))}
+    if fits:
+        out.append("elastic–plastic longitudinal skin, the plastic hinge (yield strain " + ", ".join(
+            f"IN-{p} {f['skin_yield_strain']:g}" + (f" softening {f['skin_hardening']:g} x E_B" if f.get("skin_hardening", 0) < 0 else
+                                                    f" hardening {f['skin_hardening']:g} x E_B" if f.get("skin_hardening") else "")
+            for p, f in fits.items()) + "; calibrate --skin-yield-strains, --try)")
     return out
 
 

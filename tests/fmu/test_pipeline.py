@@ -387,15 +387,63 @@ def test_skin_yield_candidate_is_written_and_read_back(monkeypatch, tmp_path):
             calibrate.main(argv)
 
 
+def test_softening_hinge_is_tried_written_and_read_back(monkeypatch, tmp_path):
+    """`--try 9:skin_yield_strain=0.015,skin_hardening=-0.1`: the candidate carries the plastic
+    modulus, its runs get H = h E_B (the same E_B as σ_y), the written set has it in IN-9's
+    plastic line and `skin_hardening` in its fit table, a later `--start` reads it back; a
+    modulus at or below −E_B, or a hardening without a yield, is refused."""
+    pith = calibrate.start_has_pith(calibrate.OUT_TOML)
+    monkeypatch.setattr(calibrate, "PITH", pith)
+    monkeypatch.setattr(calibrate, "TRIED", {})
+    monkeypatch.setattr(calibrate, "YIELD_STRAIN", {})
+    monkeypatch.setattr(calibrate, "SKIN_HARDENING", {})
+    start = REPO / "data" / "parameters" / "calibrated-coarse.toml"
+    x, ec, ed, chain = calibrate.previous_fit(start)
+    c = calibrate.candidate_points(x, [], ["9:skin_yield_strain=0.015,skin_hardening=-0.1"], [9])
+    assert c[9] == [("try_1", x[9], 0.015, -0.1)]
+    for bad, why in (("9:skin_yield_strain=0.015,skin_hardening=-1", "above -1"),
+                     ("9:skin_hardening=-0.1", "needs a yield strain")):  # the test's start: elastic
+        with pytest.raises(SystemExit, match=why):
+            calibrate.candidate_points(x, [], [bad], [9])
+    k9 = {g: math.exp(v) for g, v in zip(calibrate.groups(calibrate.section(9)), x[9])}
+    e = calibrate.entries(9, k9, yield_strain=0.015, hardening=-0.1)
+    e_b = e["bond_class.skin_longitudinal.IN-9.youngs_modulus"]
+    assert math.isclose(e["bond_class.skin_longitudinal.IN-9.yield_stress"], 0.015 * e_b, rel_tol=1e-12)
+    assert math.isclose(e["bond_class.skin_longitudinal.IN-9.hardening_modulus"], -0.1 * e_b, rel_tol=1e-12)
+    assert not any("hardening" in k for k in calibrate.entries(9, k9, yield_strain=0.0, hardening=-0.1))  # elastic
+    assert not any("hardening" in k for k in calibrate.entries(9, k9, yield_strain=0.015))  # perfectly plastic
+
+    out = tmp_path / "set.toml"
+    monkeypatch.setattr(calibrate, "OUT_TOML", out)
+    monkeypatch.setattr(calibrate, "YIELD_STRAIN", {**calibrate.start_yield_strains(start), 9: 0.015})
+    monkeypatch.setattr(calibrate, "SKIN_HARDENING", {9: -0.1})
+    history = {9: [(x[9], {("TB", "DoP", "mm"): (29.4, 4.5)}), (x[9], {("TB", "DoP", "mm"): (5.0, 4.5)})]}
+    factors = {p: dict(zip(calibrate.groups(calibrate.section(p)), x[p])) for p in range(1, 11)}
+    calibrate.write_set(factors, ec, ed, {}, history, "python -m maizedem.calibrate --test", {9: history[9][1]}, "start",
+                        chain, (start.read_text(), [p for p in range(1, 11) if p != 9]), [], [9], {9: ["try_1"]})
+    written = tomllib.loads(out.read_text())
+    pl = written["internode"]["IN-9"]["skin_longitudinal"]["plastic"]
+    e_b = written["internode"]["IN-9"]["skin_longitudinal"]["youngs_modulus"]
+    assert math.isclose(pl["yield_stress"], 0.015 * e_b, rel_tol=1e-5)
+    assert math.isclose(pl["hardening_modulus"], -0.1 * e_b, rel_tol=1e-5)
+    assert written["fit"]["IN-9"]["skin_hardening"] == -0.1
+    assert calibrate.start_yield_strains(out, "skin_hardening") == {9: -0.1}
+    assert calibrate.start_yield_strains(out)[9] == 0.015
+
+
 def test_shipped_plastic_skins_follow_their_yield_strains():
     """Every internode of the shipped set with a `skin_yield_strain` has σ_y = ε_y E_B in its
     longitudinal skin table, and the others are elastic."""
     shipped = tomllib.loads(calibrate.OUT_TOML.read_text())
     strains = calibrate.start_yield_strains(calibrate.OUT_TOML)
+    hardening = calibrate.start_yield_strains(calibrate.OUT_TOML, "skin_hardening")
+    assert set(hardening) <= set(strains)  # a hardening only with a yield
     for p in range(1, 11):
         sl = shipped["internode"][f"IN-{p}"]["skin_longitudinal"]
         if p in strains:
             assert math.isclose(sl["plastic"]["yield_stress"], strains[p] * sl["youngs_modulus"], rel_tol=1e-5), p
+            h = hardening.get(p, 0.0)
+            assert math.isclose(sl["plastic"]["hardening_modulus"], h * sl["youngs_modulus"], rel_tol=1e-5, abs_tol=0.0), p
         else:
             assert "plastic" not in sl, p
 
@@ -410,13 +458,13 @@ def test_try_points_are_candidates_with_their_own_factors_and_yield(monkeypatch)
     names = calibrate.groups("B")
     x = {p: [0.1 * p] * len(calibrate.groups(calibrate.section(p))) for p in range(1, 11)}
     c = calibrate.candidate_points(x, [0.045], ["9:core=0.425,skin_yield_strain=0.03", "9:skin_particles=0.5"], [9, 10])
-    assert [n for n, _, _ in c[9]] == ["skin_yield_0p045", "try_1", "try_2"]
-    assert [n for n, _, _ in c[10]] == ["skin_yield_0p045"] and c[10][0][1] == x[10] and c[10][0][2] == 0.045
-    _, x1, e1 = c[9][1]
+    assert [n for n, *_ in c[9]] == ["skin_yield_0p045", "try_1", "try_2"]
+    assert [n for n, *_ in c[10]] == ["skin_yield_0p045"] and c[10][0][1] == x[10] and c[10][0][2:] == (0.045, None)
+    _, x1, e1, h1 = c[9][1]
     i = names.index("core")
     assert math.isclose(math.exp(x1[i]), 0.425, rel_tol=1e-12) and e1 == 0.03
     assert [v for k, v in enumerate(x1) if k != i] == [0.9] * (len(names) - 1)
-    assert c[9][2][2] is None  # no strain given: the start set's
+    assert h1 is None and c[9][2][2:] == (None, None)  # not given: the start set's
     assert calibrate.TRIED[9] == {"try_1": "9:core=0.425,skin_yield_strain=0.03", "try_2": "9:skin_particles=0.5"}
     for bad, why in (("9:skin_yield_strain=1.2", "a strain from 0"), ("9:skin_geometry_contact=2", "not a group"),
                      ("4:core=0.5", "not fitted")):
