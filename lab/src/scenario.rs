@@ -816,6 +816,8 @@ impl Scenario {
             if let Some(pl) = &c.plastic {
                 p(format!("{b}.yield_stress"), pl.yield_stress, "Pa", "yield stress");
                 p(format!("{b}.hardening_modulus"), pl.hardening_modulus, "Pa", "plastic hardening modulus");
+                p(format!("{b}.plastic_axial"), f64::from(u8::from(pl.axial)), "1", "axial force flows plastically (1) or not (0)");
+                p(format!("{b}.plastic_bending"), f64::from(u8::from(pl.bending)), "1", "bending moment flows plastically (1) or not (0)");
             }
         }
         for l in &f.loads {
@@ -899,12 +901,20 @@ impl Scenario {
                         "shear_strength" => bc.shear_strength = Strength::Value(value),
                         "strength_cov" => bc.strength_cov = [value; 3],
                         "damping" => bc.damping = value,
-                        "yield_stress" | "hardening_modulus" => {
+                        "yield_stress" | "hardening_modulus" | "plastic_axial" | "plastic_bending" => {
                             let pl = bc.plastic.get_or_insert(PlasticDef { yield_stress: f64::INFINITY, hardening_modulus: 0.0, axial: true, bending: true });
-                            if field == "yield_stress" {
-                                pl.yield_stress = value
-                            } else {
-                                pl.hardening_modulus = value
+                            let flag = || -> Result<bool> {
+                                match value {
+                                    v if v == 0.0 => Ok(false),
+                                    v if v == 1.0 => Ok(true),
+                                    _ => Err(LabError::Invalid(format!("parameter {name} = {value}: 1 (flows) or 0 (stays elastic)"))),
+                                }
+                            };
+                            match field {
+                                "yield_stress" => pl.yield_stress = value,
+                                "hardening_modulus" => pl.hardening_modulus = value,
+                                "plastic_axial" => pl.axial = flag()?,
+                                _ => pl.bending = flag()?,
                             }
                         }
                         _ => return Err(unknown()),
