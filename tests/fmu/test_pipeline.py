@@ -427,7 +427,7 @@ def test_softening_hinge_is_tried_written_and_read_back(monkeypatch, tmp_path):
     assert math.isclose(pl["yield_stress"], 0.015 * e_b, rel_tol=1e-5)
     assert math.isclose(pl["hardening_modulus"], -0.1 * e_b, rel_tol=1e-5)
     assert written["fit"]["IN-9"]["skin_hardening"] == -0.1
-    assert calibrate.start_yield_strains(out, "skin_hardening") == {9: -0.1}
+    assert calibrate.start_yield_strains(out, "skin_hardening") == {**calibrate.start_yield_strains(start, "skin_hardening"), 9: -0.1}
     assert calibrate.start_yield_strains(out)[9] == 0.015
 
 
