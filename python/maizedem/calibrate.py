@@ -564,10 +564,10 @@ def start_has_pith(path):
         return bool(tomllib.load(f).get("model", {}).get("section_b_pith", False))
 
 
-def start_yield_strains(path, key="skin_yield_strain"):
-    """{p: ε_y} of the internodes whose skin is elastic–plastic in a fitted set
-    (`[fit.IN-p] skin_yield_strain`; key="skin_hardening": {p: h} of those whose hinge hardens
-    or softens)."""
+def start_fit_values(path, key):
+    """{p: value} of `[fit.IN-p] key` in a fitted set, for the internodes that have it:
+    key "skin_yield_strain" → ε_y of the elastic–plastic skins, "skin_hardening" → h of the
+    hinges that harden or soften."""
     with open(path, "rb") as f:
         t = tomllib.load(f)
     return {p: t["fit"][f"IN-{p}"][key] for p in range(1, 11) if key in t.get("fit", {}).get(f"IN-{p}", {})}
@@ -672,7 +672,7 @@ def plastic_line(p, e_b):
     h = SKIN_HARDENING.get(p, 0.0)
     return (f"plastic = {{ yield_stress = {toml_float(YIELD_STRAIN[p] * e_b)}, hardening_modulus = {toml_float(h * e_b)} }}  "
             f"# ours (7.3: the missing plastic hinge): yield strain {YIELD_STRAIN[p]:g} x E_B, "
-            + (f"{'softening' if h < 0 else 'hardening'} {h:g} x E_B" if h else "no hardening"))
+            + validate.hardening_words(h))
 
 
 def with_yield(block, p, start_text):
@@ -909,8 +909,8 @@ def main(argv=None):
     if args.start:
         x_start, ec, ed, chain = previous_fit(args.start)
         x_set = x_start  # the start set's own factors
-        YIELD_STRAIN.update(start_yield_strains(args.start))
-        SKIN_HARDENING.update(start_yield_strains(args.start, "skin_hardening"))
+        YIELD_STRAIN.update(start_fit_values(args.start, "skin_yield_strain"))
+        SKIN_HARDENING.update(start_fit_values(args.start, "skin_hardening"))
         if args.tool_contact_at_reference:
             x_start = tool_contact_at_reference(x_start, fitted)
         x_start = start_at(x_start, args.start_at, fitted)

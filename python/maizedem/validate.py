@@ -256,6 +256,11 @@ def curve_shape(metrics):
     return rows
 
 
+def hardening_words(h):
+    """How a hinge's plastic modulus h (H / E_B) reads in the set and the report."""
+    return f"{'softening' if h < 0 else 'hardening'} {h:g} x E_B" if h else "no hardening"
+
+
 def model_effects(set_name):
     """Effects beyond the thesis's model that parameter set `set_name` switches on (its
     `[model]` table, and an elastic–plastic longitudinal skin where `[fit.IN-p]` has a
@@ -268,8 +273,7 @@ def model_effects(set_name):
     fits = {p: f for p in range(1, 11) if "skin_yield_strain" in (f := t.get("fit", {}).get(f"IN-{p}", {}))}
     if fits:
         out.append("elastic–plastic longitudinal skin, the plastic hinge (yield strain " + ", ".join(
-            f"IN-{p} {f['skin_yield_strain']:g}" + (f" softening {f['skin_hardening']:g} x E_B" if f.get("skin_hardening", 0) < 0 else
-                                                    f" hardening {f['skin_hardening']:g} x E_B" if f.get("skin_hardening") else "")
+            f"IN-{p} {f['skin_yield_strain']:g}" + (f" {hardening_words(f['skin_hardening'])}" if f.get("skin_hardening") else "")
             for p, f in fits.items()) + "; calibrate --skin-yield-strains, --try)")
     return out
 

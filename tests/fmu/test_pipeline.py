@@ -304,7 +304,7 @@ def test_a_start_set_point_that_wins_is_written_back_verbatim(monkeypatch, tmp_p
     text = start.read_text().replace("[internode.IN-4]\n", "[internode.IN-4]\n# as the start set wrote it\n", 1)
     assert "# as the start set wrote it" in text
     x, ec, ed, chain = calibrate.previous_fit(start)
-    monkeypatch.setattr(calibrate, "YIELD_STRAIN", calibrate.start_yield_strains(start))  # as main() reads them
+    monkeypatch.setattr(calibrate, "YIELD_STRAIN", calibrate.start_fit_values(start, "skin_yield_strain"))  # as main() reads them
     moved = calibrate.tool_contact_at_reference(x, [4])
     own = {("SC", "work", "J"): (6.0, 6.27)}
     changed = {("SC", "work", "J"): (9.0, 6.27)}
@@ -374,7 +374,7 @@ def test_skin_yield_candidate_is_written_and_read_back(monkeypatch, tmp_path):
     fit4 = written["fit"]["IN-4"]
     assert fit4["skin_yield_strain"] == 0.045
     assert set(k for k in fit4 if k.startswith("residuals_pct")) == {"residuals_pct_start", "residuals_pct_skin_yield_0p045_stored"}
-    assert calibrate.start_yield_strains(out) == {**calibrate.start_yield_strains(start), 4: 0.045}  # the others kept
+    assert calibrate.start_fit_values(out, "skin_yield_strain") == {**calibrate.start_fit_values(start, "skin_yield_strain"), 4: 0.045}  # the others kept
     k4 = {g: math.exp(v) for g, v in factors[4].items()}
     y = calibrate.entries(4, k4)["bond_class.skin_longitudinal.IN-4.yield_stress"]
     assert math.isclose(y, sl["plastic"]["yield_stress"], rel_tol=1e-5)
@@ -415,7 +415,7 @@ def test_softening_hinge_is_tried_written_and_read_back(monkeypatch, tmp_path):
 
     out = tmp_path / "set.toml"
     monkeypatch.setattr(calibrate, "OUT_TOML", out)
-    monkeypatch.setattr(calibrate, "YIELD_STRAIN", {**calibrate.start_yield_strains(start), 9: 0.015})
+    monkeypatch.setattr(calibrate, "YIELD_STRAIN", {**calibrate.start_fit_values(start, "skin_yield_strain"), 9: 0.015})
     monkeypatch.setattr(calibrate, "SKIN_HARDENING", {9: -0.1})
     history = {9: [(x[9], {("TB", "DoP", "mm"): (29.4, 4.5)}), (x[9], {("TB", "DoP", "mm"): (5.0, 4.5)})]}
     factors = {p: dict(zip(calibrate.groups(calibrate.section(p)), x[p])) for p in range(1, 11)}
@@ -427,16 +427,16 @@ def test_softening_hinge_is_tried_written_and_read_back(monkeypatch, tmp_path):
     assert math.isclose(pl["yield_stress"], 0.015 * e_b, rel_tol=1e-5)
     assert math.isclose(pl["hardening_modulus"], -0.1 * e_b, rel_tol=1e-5)
     assert written["fit"]["IN-9"]["skin_hardening"] == -0.1
-    assert calibrate.start_yield_strains(out, "skin_hardening") == {**calibrate.start_yield_strains(start, "skin_hardening"), 9: -0.1}
-    assert calibrate.start_yield_strains(out)[9] == 0.015
+    assert calibrate.start_fit_values(out, "skin_hardening") == {**calibrate.start_fit_values(start, "skin_hardening"), 9: -0.1}
+    assert calibrate.start_fit_values(out, "skin_yield_strain")[9] == 0.015
 
 
 def test_shipped_plastic_skins_follow_their_yield_strains():
     """Every internode of the shipped set with a `skin_yield_strain` has σ_y = ε_y E_B in its
     longitudinal skin table, and the others are elastic."""
     shipped = tomllib.loads(calibrate.OUT_TOML.read_text())
-    strains = calibrate.start_yield_strains(calibrate.OUT_TOML)
-    hardening = calibrate.start_yield_strains(calibrate.OUT_TOML, "skin_hardening")
+    strains = calibrate.start_fit_values(calibrate.OUT_TOML, "skin_yield_strain")
+    hardening = calibrate.start_fit_values(calibrate.OUT_TOML, "skin_hardening")
     assert set(hardening) <= set(strains)  # a hardening only with a yield
     for p in range(1, 11):
         sl = shipped["internode"][f"IN-{p}"]["skin_longitudinal"]
