@@ -16,7 +16,7 @@
 
 use crate::body::{Clump, Motion, Particle};
 use crate::geometry::GeometryBody;
-use crate::math::{quat_from_rotation_vector, Quat, Vec3};
+use crate::math::{normalized, quat_from_rotation_vector, Quat, Vec3};
 
 /// Time integration scheme.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -34,7 +34,7 @@ pub fn rotate(q: &Quat, w: &Vec3, dt: f64) -> Quat {
     let r = quat_from_rotation_vector(&(w * dt));
     let out = r * q;
     // Renormalise: keeps |q| = 1 to round-off over millions of steps.
-    Quat::new_normalize(*out.quaternion())
+    normalized(*out.quaternion())
 }
 
 /// Kinetic energy contributions of one step.

@@ -19,6 +19,16 @@ pub fn zero() -> Vec3 {
     Vec3::zeros()
 }
 
+/// Below this squared ratio t² = |v|²/w² (t < 0.032, angles < 3.6°: every bond and step in
+/// practice) the trigonometric functions are taken by their series, whose first omitted term
+/// is then below 1e-19 relative: the same value to round-off, without libm's atan2/sin/cos,
+/// which took about 15 % of a bonded step's time (perf, TB of IN-5).
+const SERIES_T2: f64 = 1e-3;
+
+/// The same for the half angle h of a rotation vector (h < 0.01 rad: every step's turn of a
+/// particle): first omitted terms of cos h and sin h below 1e-26 relative.
+const SERIES_HALF_ANGLE2: f64 = 1e-4;
+
 /// Rotation vector (axis × angle, rad) of a unit quaternion, accurate near zero.
 ///
 /// Uses the shorter of the two equivalent rotations (angle in [0, π]).
@@ -26,10 +36,15 @@ pub fn zero() -> Vec3 {
 pub fn rotation_vector(q: &Quat) -> Vec3 {
     let q = q.quaternion();
     let (w, v) = if q.w < 0.0 { (-q.w, -q.imag()) } else { (q.w, q.imag()) };
-    let s = v.norm();
-    if s < 1e-300 {
-        return zero();
+    let s2 = v.norm_squared();
+    if s2 < SERIES_T2 * w * w {
+        // angle / |v| = 2 atan(t) / (t w), t = |v|/w; atan(t)/t = Σ (−t²)^k / (2k + 1).
+        let inv_w = 1.0 / w;
+        let t2 = s2 * inv_w * inv_w;
+        let atan_over_t = 1.0 - t2 * (1.0 / 3.0 - t2 * (1.0 / 5.0 - t2 * (1.0 / 7.0 - t2 * (1.0 / 9.0 - t2 * (1.0 / 11.0)))));
+        return v * (2.0 * inv_w * atan_over_t);
     }
+    let s = libm::sqrt(s2);
     // angle = 2 atan2(|v|, w); axis = v/|v|
     let angle = 2.0 * libm::atan2(s, w);
     v * (angle / s)
@@ -38,13 +53,25 @@ pub fn rotation_vector(q: &Quat) -> Vec3 {
 /// Unit quaternion for the rotation vector `r` (axis × angle, rad), exact for any angle.
 #[inline]
 pub fn quat_from_rotation_vector(r: &Vec3) -> Quat {
-    let angle = r.norm();
-    if angle < 1e-300 {
-        return Quat::identity();
+    let angle2 = r.norm_squared();
+    let h2 = 0.25 * angle2;
+    if h2 < SERIES_HALF_ANGLE2 {
+        // cos h and sin h / (2h) by their series.
+        let cos_h = 1.0 - h2 * (0.5 - h2 * (1.0 / 24.0 - h2 * (1.0 / 720.0 - h2 * (1.0 / 40320.0))));
+        let sin_h_over_angle = 0.5 * (1.0 - h2 * (1.0 / 6.0 - h2 * (1.0 / 120.0 - h2 * (1.0 / 5040.0 - h2 * (1.0 / 362880.0)))));
+        return Quat::new_unchecked(Quaternion::new(cos_h, r.x * sin_h_over_angle, r.y * sin_h_over_angle, r.z * sin_h_over_angle));
     }
+    let angle = libm::sqrt(angle2);
     let half = 0.5 * angle;
     let s = libm::sin(half) / angle;
     Quat::new_unchecked(Quaternion::new(libm::cos(half), r.x * s, r.y * s, r.z * s))
+}
+
+/// `q / |q|` as a unit quaternion: one division, where nalgebra's `new_normalize` divides
+/// each of the four components.
+#[inline]
+pub fn normalized(q: Quaternion<f64>) -> Quat {
+    Quat::new_unchecked(q * (1.0 / libm::sqrt(q.norm_squared())))
 }
 
 /// Half of the rotation `q` (the rotation with the same axis and half the angle, shorter arc).
@@ -54,7 +81,7 @@ pub fn quat_half(q: &Quat) -> Quat {
     let raw = if raw.w < 0.0 { -*raw } else { *raw };
     // (1 + q)/|1 + q| halves the angle; w ≥ 0 keeps 1 + q away from zero.
     let h = Quaternion::new(raw.w + 1.0, raw.i, raw.j, raw.k);
-    Quat::new_normalize(h)
+    normalized(h)
 }
 
 /// Shortest-arc rotation taking unit vector `from` onto unit vector `to`.
@@ -71,7 +98,7 @@ pub fn shortest_arc(from: &Vec3, to: &Vec3) -> Quat {
         let ax = from.cross(&perp).normalize();
         return Quat::new_unchecked(Quaternion::new(0.0, ax.x, ax.y, ax.z));
     }
-    Quat::new_normalize(Quaternion::new(1.0 + c, axis.x, axis.y, axis.z))
+    normalized(Quaternion::new(1.0 + c, axis.x, axis.y, axis.z))
 }
 
 /// Square root (libm, so the crate stays no_std).
@@ -109,6 +136,34 @@ mod tests {
             let back = rotation_vector(&q);
             assert!((back - r).norm() <= 1e-15 + 1e-12 * ang, "angle {ang}: {back:?} vs {r:?}");
         }
+    }
+
+    /// The series branches against libm's closed forms, on both sides of their thresholds.
+    #[test]
+    fn series_branches_agree_with_closed_forms_to_round_off() {
+        let axis = Vec3::new(0.3, -0.5, 0.8).normalize();
+        let mut angle = 1e-10;
+        while angle < 0.2 {
+            let r = axis * angle;
+            let half = 0.5 * angle;
+            let s = libm::sin(half) / angle;
+            let closed = Quaternion::new(libm::cos(half), r.x * s, r.y * s, r.z * s);
+            let q = quat_from_rotation_vector(&r);
+            assert!((q.quaternion() - closed).norm() <= 4.0 * f64::EPSILON, "angle {angle}: {q:?} vs {closed:?}");
+            let v = closed.imag();
+            let closed_back = v * (2.0 * libm::atan2(v.norm(), closed.w) / v.norm());
+            let back = rotation_vector(&Quat::new_unchecked(closed));
+            assert!((back - closed_back).norm() <= 4.0 * f64::EPSILON * angle, "angle {angle}: {back:?} vs {closed_back:?}");
+            angle *= 1.37;
+        }
+    }
+
+    #[test]
+    fn normalized_is_unit_and_keeps_direction() {
+        let q = Quaternion::new(3.0, -1.0, 0.5, 2.0);
+        let u = normalized(q);
+        assert!((u.quaternion().norm() - 1.0).abs() <= 2.0 * f64::EPSILON);
+        assert!((u.quaternion() * q.norm() - q).norm() <= 8.0 * f64::EPSILON);
     }
 
     #[test]

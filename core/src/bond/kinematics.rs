@@ -35,7 +35,7 @@ pub fn deformation(bond: &Bond, pa: &Vec3, qa: &Quat, pb: &Vec3, qb: &Quat) -> (
     let h = quat_half(&rel);
     let d = pb - pa;
     let length = d.norm();
-    let chord_in_a = frame_a.inverse_transform_vector(&(d / length));
+    let chord_in_a = frame_a.inverse_transform_vector(&(d * (1.0 / length)));
     // h·x̂ is the first column of h's rotation matrix.
     let q = h.quaternion();
     let hx = Vec3::new(
