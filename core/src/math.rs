@@ -19,14 +19,14 @@ pub fn zero() -> Vec3 {
     Vec3::zeros()
 }
 
-/// Below this squared ratio t² = |v|²/w² (t < 0.032, angles < 3.6°: every bond and step in
-/// practice) the trigonometric functions are taken by their series, whose first omitted term
-/// is then below 1e-19 relative: the same value to round-off, without libm's atan2/sin/cos,
-/// which took about 15 % of a bonded step's time (perf, TB of IN-5).
+/// Below this squared ratio t² = |v|²/w² of a unit quaternion (t < 0.032, angles < 3.6°:
+/// every bond in practice) `rotation_vector` takes atan by its series, whose first omitted
+/// term is then below 1e-19 relative: the same value to round-off. libm's atan2, sin and cos
+/// took about 15 % of a bonded step's time (perf, TB of IN-5).
 const SERIES_T2: f64 = 1e-3;
 
-/// The same for the half angle h of a rotation vector (h < 0.01 rad: every step's turn of a
-/// particle): first omitted terms of cos h and sin h below 1e-26 relative.
+/// The same for `quat_from_rotation_vector`, on the squared half angle h² (h < 0.01 rad: every
+/// step's turn of a particle): first omitted terms of cos h and sin h below 1e-26 relative.
 const SERIES_HALF_ANGLE2: f64 = 1e-4;
 
 /// Rotation vector (axis × angle, rad) of a unit quaternion, accurate near zero.
