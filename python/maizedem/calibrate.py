@@ -21,6 +21,10 @@ a bond class scaled together, so the failure strain of the thesis stays, except 
                       peak vs its displacement and the work)
   core              — E_B, S_T of core and skin–core bonds, E_P of core particles (Section A;
                       Section B too with the pith)
+  core_particles    — E_P of the core (pith) particles alone, on top of `core` (the same
+                      sections): the Hertz contacts of the compacted core, which carry the
+                      end of SC (κ → 0.75) once the core bonds have broken (6.2, Table 6.1),
+                      apart from the core bonds that carry LC, TB and the start of SC
   skin_particles    — E_P of the skin particles (Hertz contacts of the crushed skin)
   skin_geometry_contact — Section A: E*, G* of the skin particles' contacts with the steel
                       tools, plates and supports, times k (`modulus_scale` of that pair; k = 1:
@@ -106,7 +110,7 @@ REF = measured.load("parameters/reference.toml")
 SECTION_A = range(1, 6)
 SENSITIVITY_INTERNODE = {"A": 4, "B": 8}
 GROUPS = {"A": ["skin_transversal", "skin_longitudinal", "skin_longitudinal_stiffness", "core", "skin_particles",
-                "skin_geometry_contact"],
+                "skin_geometry_contact", "core_particles"],
           "B": ["skin_transversal", "skin_longitudinal", "skin_longitudinal_stiffness", "skin_particles"]}
 PITH = False  # the Section B pith is modelled (--pith); set once by main()
 EXPERIMENTS = ("SC", "LC", "TB", "DC")
@@ -150,7 +154,7 @@ def section(p):
 
 def groups(sec):
     """The fitted groups of a section: GROUPS, and the core in Section B with the pith."""
-    return GROUPS[sec] + (["core"] if PITH and sec == "B" else [])
+    return GROUPS[sec] + (["core", "core_particles"] if PITH and sec == "B" else [])
 
 
 def bond_ref(cls):
@@ -171,6 +175,11 @@ def entries(p, factors, yield_strain=None, hardening=None):
                 name = f"bond_class.{cls}.IN-{p}.{f}"
                 out[name] = k * out.get(name, v)
 
+    def core_ep(k):
+        # `core` and `core_particles` compose on the core particles' E_P
+        name = f"material.core.IN-{p}.youngs_modulus"
+        out[name] = k * out.get(name, REF["material"]["stalk_core"]["youngs_modulus"])
+
     for g, k in factors.items():
         if g in ("skin_transversal", "skin_longitudinal"):
             bond(g, ("youngs_modulus", "tensile_strength", "shear_strength"), k)
@@ -180,7 +189,9 @@ def entries(p, factors, yield_strain=None, hardening=None):
         elif g == "core":
             for cls in ("core", "skin_core"):
                 bond(cls, ("youngs_modulus", "tensile_strength"), k)
-            out[f"material.core.IN-{p}.youngs_modulus"] = k * REF["material"]["stalk_core"]["youngs_modulus"]
+            core_ep(k)
+        elif g == "core_particles":
+            core_ep(k)
         elif g == "skin_particles":
             out[f"material.skin.IN-{p}.youngs_modulus"] = k * REF["material"]["stalk_skin"]["youngs_modulus"]
         elif g == "skin_geometry_contact":
@@ -331,7 +342,7 @@ def homogeneity(row):
     would count E_B twice): 1 for a force or work if the groups were every modulus and
     strength (degree one), 0 for a displacement (TB DoP). The skin-geometry pair factor is left
     out too: skin_particles already scales that pair's E*."""
-    return sum(v for g, v in row.items() if g not in ("skin_longitudinal_stiffness", "skin_geometry_contact"))
+    return sum(v for g, v in row.items() if g not in ("skin_longitudinal_stiffness", "skin_geometry_contact", "core_particles"))
 
 
 def cost(point):
@@ -758,15 +769,15 @@ def write_set(factors, ec, ed, sens, history, command, best, first_tag="referenc
             lines += with_yield(toml_tables(start_text, f"internode.IN-{p}"), p, start_text)
             continue
         k = {g: math.exp(x) for g, x in factors[p].items()}
+        values = entries(p, k)  # the same rule as the fitting runs
         e_skin = k.get("skin_particles", 1.0) * REF["material"]["stalk_skin"]["youngs_modulus"]
         lines += [f"[internode.IN-{p}]", f'source = "fitted (python -m maizedem.calibrate); factors in [fit.IN-{p}]"',
                   f"skin_particle_youngs_modulus = {e_skin:.6g}"]
-        if "core" in k:
-            lines.append(f"core_particle_youngs_modulus = {k['core'] * REF['material']['stalk_core']['youngs_modulus']:.6g}")
+        if f"material.core.IN-{p}.youngs_modulus" in values:  # groups core x core_particles
+            lines.append(f"core_particle_youngs_modulus = {values[f'material.core.IN-{p}.youngs_modulus']:.6g}")
         if "skin_geometry_contact" in k:
             lines.append(f"skin_geometry_modulus_scale = {k['skin_geometry_contact']:.6g}")
         lines.append("")
-        values = entries(p, k)  # the same rule as the fitting runs
         for cls, g in (("skin_longitudinal", "skin_longitudinal"), ("skin_transversal", "skin_transversal"),
                        ("core", "core"), ("skin_core", "core")):
             if g not in k:

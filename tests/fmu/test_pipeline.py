@@ -42,12 +42,13 @@ def test_validation_report_and_vtk_frames(fmu_path, tmp_path):
 
 # A log-linear "model" with known factors and sensitivities, for the fit step. Columns:
 # skin_transversal, skin_longitudinal, skin_longitudinal_stiffness, core, skin_particles,
-# skin_geometry_contact (its bounds are 0.5-400; the common ones 0.02-5).
-KNOWN_TRUTH = [math.log(0.2), math.log(0.6), math.log(1.8), math.log(1.5), math.log(0.4), math.log(3.0)]
-KNOWN_S = {("SC", "F", "N"): [0.6, 0.05, 0.0, 0.2, 0.15, 0.4], ("SC", "W", "J"): [0.5, 0.1, 0.05, 0.3, 0.1, 0.1],
-           ("LC", "F", "N"): [0.4, 0.1, 0.0, 0.1, 0.4, 0.4], ("TB", "F", "N"): [0.1, 0.8, 0.1, 0.05, 0.05, 0.05],
-           ("TB", "W", "J"): [0.2, 0.6, 0.3, 0.1, 0.1, 0.05], ("LC", "W", "J"): [0.3, 0.2, 0.0, 0.4, 0.1, 0.05],
-           ("TB", "DoP", "mm"): [0.0, 0.1, -0.9, 0.0, 0.0, -1.2], ("TB", "Fu", "N"): [0.1, 0.5, 0.0, 0.2, 0.1, 0.1]}
+# skin_geometry_contact (its bounds are 0.5-400; the common ones 0.02-5), core_particles.
+KNOWN_TRUTH = [math.log(0.2), math.log(0.6), math.log(1.8), math.log(1.5), math.log(0.4), math.log(3.0), math.log(0.5)]
+KNOWN_S = {("SC", "F", "N"): [0.6, 0.05, 0.0, 0.2, 0.15, 0.4, 0.5], ("SC", "W", "J"): [0.5, 0.1, 0.05, 0.3, 0.1, 0.1, 0.1],
+           ("LC", "F", "N"): [0.4, 0.1, 0.0, 0.1, 0.4, 0.4, 0.05], ("TB", "F", "N"): [0.1, 0.8, 0.1, 0.05, 0.05, 0.05, 0.0],
+           ("TB", "W", "J"): [0.2, 0.6, 0.3, 0.1, 0.1, 0.05, 0.02], ("LC", "W", "J"): [0.3, 0.2, 0.0, 0.4, 0.1, 0.05, 0.1],
+           ("TB", "DoP", "mm"): [0.0, 0.1, -0.9, 0.0, 0.0, -1.2, 0.0], ("TB", "Fu", "N"): [0.1, 0.5, 0.0, 0.2, 0.1, 0.1, 0.05],
+           ("LC", "Fc", "N"): [0.2, 0.1, 0.0, 0.3, 0.2, 0.1, 0.3]}
 
 
 def test_calibration_step_recovers_known_factors():
@@ -56,18 +57,18 @@ def test_calibration_step_recovers_known_factors():
     sec = "A"
     groups = calibrate.GROUPS[sec]
     truth, S = KNOWN_TRUTH, KNOWN_S
-    assert groups[-1] == "skin_geometry_contact" and len(groups) == 6
+    assert groups[-2:] == ["skin_geometry_contact", "core_particles"] and len(groups) == 7
     sens = {sec: {k: dict(zip(groups, row)) for k, row in S.items()}}
     point = {k: (100.0, 100.0 * math.exp(sum(s * x for s, x in zip(row, truth)))) for k, row in S.items()}
-    x = calibrate.fit_internode(4, point, [0.0] * 6, sens[sec], step=5.0)
+    x = calibrate.fit_internode(4, point, [0.0] * 7, sens[sec], step=5.0)
     for got, want in zip(x, truth):
         assert abs(got - want) < 0.05, (x, truth)
     # the trust region: no ln k moves by more than the step
-    x1 = calibrate.fit_internode(4, point, [0.0] * 6, sens[sec], step=0.5)
+    x1 = calibrate.fit_internode(4, point, [0.0] * 7, sens[sec], step=0.5)
     assert max(abs(v) for v in x1) <= 0.5 + 1e-9 and min(x1) < -0.49
     # Broyden: after the update the sensitivities reproduce the realised step exactly
-    old = ([0.0] * 6, {k: (100.0, 1.0) for k in S})
-    dx = [0.3, -0.2, 0.25, 0.1, 0.4, 0.6]
+    old = ([0.0] * 7, {k: (100.0, 1.0) for k in S})
+    dx = [0.3, -0.2, 0.25, 0.1, 0.4, 0.6, -0.3]
     new = (dx, {k: (100.0 * math.exp(sum(s * d for s, d in zip(row, dx)) + 0.05), 1.0) for k, row in S.items()})
     upd = calibrate.broyden(sens[sec], 4, old, new)
     for k in S:
@@ -80,10 +81,12 @@ def test_robust_loss_lets_an_unreachable_metric_go(monkeypatch):
     """The known-factor problem above with one metric the model cannot reach (its measurement
     ×3, further out than SC F at IN-10, +113 %, is for the coarse ring): plain least squares
     spreads that error over the others and takes several of them out of 15 %; `--loss cauchy`
-    (turning at ln 1.15) brings the seven consistent metrics within 5 % and leaves the eighth
+    (turning at ln 1.15) brings the eight consistent metrics within 5 % and leaves the ninth
     far off."""
     groups = calibrate.GROUPS["A"]
-    truth, S = KNOWN_TRUTH, KNOWN_S
+    # without core_particles (its column 0): that group alone could bring the SC force in
+    truth = KNOWN_TRUTH
+    S = {k: row[:-1] + [0.0] for k, row in KNOWN_S.items()}
     sens = {k: dict(zip(groups, row)) for k, row in S.items()}
     point = {k: (100.0, 100.0 * math.exp(sum(s * x for s, x in zip(row, truth)))) for k, row in S.items()}
     outlier = ("SC", "F", "N")
@@ -93,9 +96,9 @@ def test_robust_loss_lets_an_unreachable_metric_go(monkeypatch):
         return {k: math.exp(sum(s * v for s, v in zip(S[k], x))) * 100.0 / m - 1 for k, (_, m) in point.items()}
 
     monkeypatch.setattr(calibrate, "LOSS", "linear")
-    plain = errors(calibrate.fit_internode(4, point, [0.0] * 6, sens, step=5.0))
+    plain = errors(calibrate.fit_internode(4, point, [0.0] * 7, sens, step=5.0))
     monkeypatch.setattr(calibrate, "LOSS", "cauchy")
-    robust = errors(calibrate.fit_internode(4, point, [0.0] * 6, sens, step=5.0))
+    robust = errors(calibrate.fit_internode(4, point, [0.0] * 7, sens, step=5.0))
     assert sum(abs(e) <= 0.15 for k, e in plain.items() if k != outlier) <= 4, plain
     assert all(abs(e) <= 0.05 for k, e in robust.items() if k != outlier), robust
     assert robust[outlier] < -0.6  # left at about 1/3 of its measurement
@@ -112,6 +115,46 @@ def test_factor_groups_compose_into_one_override_per_parameter():
     # the order of the groups does not matter
     e2 = calibrate.entries(4, {"skin_longitudinal_stiffness": 3.0, "skin_longitudinal": 0.5})
     assert e == e2
+
+
+def test_core_particles_scale_the_core_contacts_alone(monkeypatch, tmp_path):
+    """`core_particles` multiplies the core particles' E_P on top of `core` (in either order)
+    and leaves the core bonds at `core`'s factor; the written set carries the product as
+    `core_particle_youngs_modulus`, and a later `--start` reads the factor back."""
+    monkeypatch.setattr(calibrate, "PITH", True)
+    e_p = calibrate.REF["material"]["stalk_core"]["youngs_modulus"]
+    e = calibrate.entries(8, {"core": 0.5, "core_particles": 0.4})
+    assert e == calibrate.entries(8, {"core_particles": 0.4, "core": 0.5})
+    assert math.isclose(e["material.core.IN-8.youngs_modulus"], 0.2 * e_p, rel_tol=1e-12)
+    for cls in ("core", "skin_core"):
+        ref = calibrate.bond_ref(cls)
+        assert math.isclose(e[f"bond_class.{cls}.IN-8.youngs_modulus"], 0.5 * ref["youngs_modulus"], rel_tol=1e-12)
+        assert math.isclose(e[f"bond_class.{cls}.IN-8.tensile_strength"], 0.5 * ref["tensile_strength"], rel_tol=1e-12)
+    assert calibrate.entries(2, {"core_particles": 0.4}) == {"material.core.IN-2.youngs_modulus": 0.4 * e_p}
+    assert calibrate.homogeneity({"core": 0.3, "core_particles": 0.2, "skin_transversal": 0.5}) == 0.8
+
+    start = REPO / "data" / "parameters" / "calibrated-coarse.toml"
+    monkeypatch.setattr(calibrate, "TRIED", {})
+    monkeypatch.setattr(calibrate, "YIELD_STRAIN", calibrate.start_fit_values(start, "skin_yield_strain"))
+    monkeypatch.setattr(calibrate, "SKIN_HARDENING", calibrate.start_fit_values(start, "skin_hardening"))
+    x, ec, ed, chain = calibrate.previous_fit(start)
+    (_, x8, _, _), = calibrate.candidate_points(x, [], ["8:core_particles=0.4"], [8])[8]
+    names = calibrate.groups("B")
+    assert math.isclose(math.exp(x8[names.index("core_particles")]), 0.4, rel_tol=1e-12)
+    out = tmp_path / "set.toml"
+    monkeypatch.setattr(calibrate, "OUT_TOML", out)
+    history = {8: [(x[8], {("SC", "F_kappa_0.75", "N"): (1.2, 1.0)}), (x8, {("SC", "F_kappa_0.75", "N"): (1.0, 1.0)})]}
+    factors = {p: dict(zip(calibrate.groups(calibrate.section(p)), x[p])) for p in range(1, 11)}
+    factors[8] = dict(zip(names, x8))
+    calibrate.write_set(factors, ec, ed, {}, history, "python -m maizedem.calibrate --test", {8: history[8][1]}, "start",
+                        chain, (start.read_text(), [p for p in range(1, 11) if p != 8]), [], [], {8: ["try_1"]})
+    written = tomllib.loads(out.read_text())
+    k_core = written["fit"]["IN-8"]["factors"]["core"]
+    assert written["fit"]["IN-8"]["factors"]["core_particles"] == 0.4
+    assert math.isclose(written["internode"]["IN-8"]["core_particle_youngs_modulus"], 0.4 * k_core * e_p, rel_tol=1e-5)
+    assert math.isclose(written["internode"]["IN-8"]["core"]["youngs_modulus"], k_core * calibrate.bond_ref("core")["youngs_modulus"], rel_tol=1e-5)
+    x_back, *_ = calibrate.previous_fit(out)
+    assert math.isclose(math.exp(x_back[8][names.index("core_particles")]), 0.4, rel_tol=1e-9)
 
 
 def test_start_set_carries_its_factors_ec_and_ed(monkeypatch):
@@ -174,7 +217,7 @@ def test_pith_switches_the_runs_and_the_section_b_groups(monkeypatch, tmp_path):
     # core starts it at the geometric mean of its Section A core factors.
     monkeypatch.setattr(calibrate, "PITH", True)
     assert calibrate.spec("LC", 8, "coarse").endswith("&pith=1")
-    assert calibrate.groups("B")[-1] == "core" and calibrate.groups("A") == calibrate.GROUPS["A"]
+    assert calibrate.groups("B")[-2:] == ["core", "core_particles"] and calibrate.groups("A") == calibrate.GROUPS["A"]
     lines = ["[interaction]", "[bond_class.shank_ear]", "tensile_strength = 45e6", "[fit]", 'command = "python -m maizedem.calibrate"']
     for p in range(1, 11):
         core = f", core = {0.1 * p}" if p <= 5 else ""
