@@ -153,7 +153,7 @@ def section(p):
 
 
 def groups(sec):
-    """The fitted groups of a section: GROUPS, and the core in Section B with the pith."""
+    """The fitted groups of a section: GROUPS, and the core (core, core_particles) in Section B with the pith."""
     return GROUPS[sec] + (["core", "core_particles"] if PITH and sec == "B" else [])
 
 
