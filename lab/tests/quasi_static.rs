@@ -193,8 +193,8 @@ fn sc_work_is_rate_independent() {
 /// work to κ = 0.75 of IN-8 by < 5 %, both as means over three plants (seeds 0–2). Means,
 /// because a single ring's collapse is path dependent: with the hollow fit the work of one
 /// plant moved by 0.7–5.1 % between the two rates while the three plants differed by 2.8 % at
-/// one rate. With the shipped set (Section B pith): means 53.34 vs 53.03 N (0.58 %) and
-/// 0.5426 vs 0.5336 J (1.67 %); ~6.5 min, two runs at a time.
+/// one rate. With the shipped set (Section B pith; fit 13): means 52.17 vs 51.98 N (0.36 %) and
+/// 0.4834 vs 0.4765 J (1.46 %); ~6.5 min, two runs at a time.
 #[test]
 fn lc_section_b_is_rate_independent() {
     let rate = experiment::lc::DEFAULT_RATE_SECTION_B;
