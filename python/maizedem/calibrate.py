@@ -341,7 +341,7 @@ def homogeneity(row):
     """Σ_j S_j over the groups that scale whole classes (without the E_B-only group, which
     would count E_B twice): 1 for a force or work if the groups were every modulus and
     strength (degree one), 0 for a displacement (TB DoP). The skin-geometry pair factor is left
-    out too: skin_particles already scales that pair's E*."""
+    out too: skin_particles already scales that pair's E*; and core_particles, whose E_P core already counts."""
     return sum(v for g, v in row.items() if g not in ("skin_longitudinal_stiffness", "skin_geometry_contact", "core_particles"))
 
 
