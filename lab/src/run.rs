@@ -111,6 +111,8 @@ enum Binding {
     Sample { slot: usize, of: usize, at: f64 },
     Change { slot: usize, of: usize, at: f64 },
     Ratio { num: usize, den: usize },
+    /// Slots: [integral, elapsed, held mean].
+    BlockMean { slot: usize, of: usize, window: f64 },
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -588,6 +590,7 @@ impl Run {
             Binding::Bond { index, q } => bond_value(&w.bonds()[index], q),
             Binding::AllBonds { q } => w.bonds().iter().filter(|b| b.is_intact()).map(|b| bond_value(b, q)).fold(0.0, f64::max),
             Binding::RunningMax { slot, .. } | Binding::TimePositive { slot, .. } | Binding::Sample { slot, .. } => self.derived[slot],
+            Binding::BlockMean { slot, .. } => self.derived[slot + 2],
             Binding::Change { slot, of, .. } => self.evaluate(&self.outputs[of]) - self.derived[slot],
             Binding::Ratio { num, den } => {
                 let d = self.evaluate(&self.outputs[den]);
@@ -617,6 +620,16 @@ impl Run {
                 Binding::Sample { slot, of, at } | Binding::Change { slot, of, at } => {
                     if t <= at + 0.5 * h {
                         self.derived[slot] = self.evaluate(&self.outputs[of]);
+                    }
+                }
+                Binding::BlockMean { slot, of, window } => {
+                    // The value after the sub-step stands for the whole sub-step.
+                    self.derived[slot] += h * self.evaluate(&self.outputs[of]);
+                    self.derived[slot + 1] += h;
+                    if self.derived[slot + 1] >= window * (1.0 - 1e-9) {
+                        self.derived[slot + 2] = self.derived[slot] / self.derived[slot + 1];
+                        self.derived[slot] = 0.0;
+                        self.derived[slot + 1] = 0.0;
                     }
                 }
                 _ => {}
@@ -796,26 +809,33 @@ fn output_binding(
         }
         Ok(k)
     };
-    let mut slot = || {
-        *derived += 1;
-        *derived - 1
+    let mut slots = |n: usize| {
+        *derived += n;
+        *derived - n
     };
     if let Some(r) = &o.running_max {
-        return Ok(Binding::RunningMax { of: reference(r)?, slot: slot() });
+        return Ok(Binding::RunningMax { of: reference(r)?, slot: slots(1) });
     }
     if let Some(r) = &o.time_positive {
-        return Ok(Binding::TimePositive { of: reference(r)?, slot: slot() });
+        return Ok(Binding::TimePositive { of: reference(r)?, slot: slots(1) });
     }
     if let Some([a, b]) = &o.ratio_of {
         return Ok(Binding::Ratio { num: reference(a)?, den: reference(b)? });
     }
     if let Some(r) = &o.change_of {
         let at = o.at.ok_or_else(|| invalid(format!("{what}: change_of needs at")))?;
-        return Ok(Binding::Change { of: reference(r)?, slot: slot(), at });
+        return Ok(Binding::Change { of: reference(r)?, slot: slots(1), at });
+    }
+    if let Some(r) = &o.block_mean_of {
+        let window = o.window.ok_or_else(|| invalid(format!("{what}: block_mean_of needs window (s)")))?;
+        if !(window > 0.0 && window.is_finite()) {
+            return Err(invalid(format!("{what}: window {window} s must be > 0 and finite")));
+        }
+        return Ok(Binding::BlockMean { of: reference(r)?, slot: slots(3), window });
     }
     if let Some(r) = &o.sample_of {
         let at = o.at.ok_or_else(|| invalid(format!("{what}: sample_of needs at")))?;
-        return Ok(Binding::Sample { of: reference(r)?, slot: slot(), at });
+        return Ok(Binding::Sample { of: reference(r)?, slot: slots(1), at });
     }
     let bond_q = || -> Result<BondQuantity> {
         Ok(match o.quantity.as_str() {
@@ -854,7 +874,7 @@ fn output_binding(
         let cl = &w.clumps()[index as usize];
         return Ok(Binding::Clump { index, q, c, x0: cl.position, q0: cl.orientation });
     }
-    Err(invalid(format!("{what}: say what it measures (particle, geometry, clump, bond, all_bonds, running_max, time_positive or sample_of)")))
+    Err(invalid(format!("{what}: say what it measures (particle, geometry, clump, bond, all_bonds, running_max, time_positive, sample_of, change_of, ratio_of or block_mean_of)")))
 }
 
 // ------------------------------------------------------------------ analytic answers
@@ -966,4 +986,66 @@ pub(crate) fn analytic(f: &ScenarioFile, c: &CheckDef) -> Result<crate::scenario
         return Err(invalid(format!("{what}: tolerance must be > 0")));
     }
     Ok(crate::scenario::Check { output: c.output.clone(), expected, tolerance: c.tolerance, absolute, description })
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::scenario::Scenario;
+
+    /// A sphere falling from rest under 10 m/s², stepped at 0.1 ms; outputs follow.
+    const FALL: &str = r#"
+[scenario]
+name = "fall"
+duration = 0.1
+[numerics]
+dt = 1.0e-4
+gravity = [0.0, 0.0, -10.0]
+[[material]]
+name = "grain"
+youngs_modulus = 1.0e6
+poisson_ratio = 0.3
+density = 1000.0
+[[sphere]]
+name = "ball"
+position = [0.0, 0.0, 1.0]
+radius = 0.005
+material = "grain"
+"#;
+
+    /// With symplectic Euler the falling speed after step k is g·k·h, so the mean over the
+    /// steps k0+1 … k0+n of a window is g·h·(k0 + (n+1)/2) exactly.
+    #[test]
+    fn block_mean_holds_the_mean_of_the_last_closed_window() {
+        let outputs = r#"
+[[output]]
+name = "fall_speed"
+particle = "ball"
+quantity = "velocity"
+component = "norm"
+[[output]]
+name = "acquired_speed"
+block_mean_of = "fall_speed"
+window = 0.01
+[[output]]
+name = "peak_acquired_speed"
+running_max = "acquired_speed"
+"#;
+        let mut run = Scenario::from_toml_str(&format!("{FALL}{outputs}")).unwrap().build().unwrap();
+        let (speed, acquired, peak) = (run.output_index("fall_speed").unwrap(), run.output_index("acquired_speed").unwrap(), run.output_index("peak_acquired_speed").unwrap());
+        let (g, h) = (10.0, 1.0e-4);
+        run.advance(0.0099).unwrap(); // 99 steps: no window closed yet
+        assert_eq!(run.output(acquired).unwrap(), 0.0);
+        run.advance(0.0151).unwrap(); // 250 steps: windows 1–100 and 101–200 closed
+        assert!((run.output(speed).unwrap() - g * h * 250.0).abs() < 1e-12);
+        let expected = g * h * (100.0 + 101.0 / 2.0);
+        assert!((run.output(acquired).unwrap() - expected).abs() < 1e-12 * expected, "{} vs {expected}", run.output(acquired).unwrap());
+        assert!((run.output(peak).unwrap() - expected).abs() < 1e-12 * expected);
+    }
+
+    #[test]
+    fn block_mean_without_a_window_is_refused() {
+        let text = format!("{FALL}[[output]]\nname = \"acquired\"\nblock_mean_of = \"time\"\n");
+        let err = Scenario::from_toml_str(&text).unwrap().build().err().expect("refused");
+        assert!(err.to_string().contains("needs window"), "{err}");
+    }
 }

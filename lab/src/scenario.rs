@@ -548,6 +548,13 @@ pub struct OutputDef {
     /// Ratio of two earlier outputs [numerator, denominator] (0 while the denominator is 0).
     #[serde(default)]
     pub ratio_of: Option<[String; 2]>,
+    /// Mean of another output over consecutive windows of `window` s, held until the next
+    /// window closes (0 before the first): what an integrating data acquisition records.
+    #[serde(default)]
+    pub block_mean_of: Option<String>,
+    /// Window of `block_mean_of` (s).
+    #[serde(default)]
+    pub window: Option<f64>,
     /// Particle/geometry/clump: position, displacement, velocity, angular_velocity,
     /// rotation, force, torque, work, angular_momentum; bond: axial_force, shear_force,
     /// tensile_stress, intact, moment.

@@ -7,6 +7,7 @@ scipy, through the MaizeLab FMU (fmpy). Writes data/parameters/calibrated-coarse
     python -m maizedem.calibrate --start SET.toml [--skin-yield-strains 0.045,0.022] [--try P:GROUP=K,...[,skin_yield_strain=E][,skin_hardening=H]]
                                  [--internodes ...]
     python -m maizedem.calibrate --ec-only
+    python -m maizedem.calibrate --ed-only
 
 Why a calibration: the reference set (Tables 5.4, 5.5) was calibrated by the thesis for its
 own particles (IN-4 skin d_p 1.4 mm). The coarse skin ring is thicker (20 spheres, 2.5 mm at
@@ -441,30 +442,40 @@ def fit_ec(fmu_path, jobs, cache):
     return out
 
 
-def fit_ed(fmu_path, cache, ec):
-    """Shank–ear tensile strength S_T (Table 5.5: 45 MPa) against the measured detachment
-    force: a secant on ln F(ln S_T) over real ED runs (at most 5), with the fitted EC
-    restitution in place. Returns {"tensile_strength", "force", "log_residual", "runs"}."""
+# The shank's E_B in the ED fit: the thesis's calibration (7.2: E_B^SH = 200 MPa), which it took
+# from the shank's deformed shape; the detachment force alone fixes one parameter, S_T. With
+# Table 5.5's 400 MPa the deck breaks the wedged bond by bending at 159-187 N for S_T 41-55 MPa
+# or lets the ear slip (fits 1-14, the fit_note of that time); at 200 MPa the ear slips out of
+# its wedge and the bond breaks stretching the shank, 426 / 477 / 552 N at 33 / 36 / 40 MPa.
+ED_SHANK_MODULUS = 200e6
+ED_SHANK_SOURCE = "7.2: E_B^SH = 200 MPa (the thesis's calibration of the shank)"
+
+
+def fit_ed(fmu_path, cache, spec_ed="ED?set=reference", extra="", s_start=40e6):
+    """Shank–ear tensile strength S_T against the measured detachment force (the peak the
+    testing machine recorded, 100 Hz): a secant on ln F(ln S_T) over real ED runs (at most 5),
+    the shank and the shank–ear bond at ED_SHANK_MODULUS, `extra` overrides (the fitted EC
+    restitution of a reference-set run) in place, from `s_start` (7.2: 40 MPa). Returns
+    {"tensile_strength", "shank_modulus", "force", "log_residual", "runs"} or, when no S_T
+    comes within 30 %, {"kept_reference": True, "runs"}."""
     target = measured.MEAS["ED"]["pooled_mean_N"]
-    s_ref = bond_ref("shank_ear")["tensile_strength"]
-    extra = f"interaction.ear.steel.restitution={ec['steel']['restitution']:.9g}" if "steel" in ec else ""
-    spec_ed = "ED?set=reference"
+    shank = ";".join(f"bond_class.{c}.youngs_modulus={ED_SHANK_MODULUS:.9g}" for c in ("shank", "shank_ear"))
     tried = {}  # S_T → F_detach (the secant re-asks its start point)
 
     def g(ln_s):
         s_t = math.exp(ln_s)
         if s_t not in tried:
-            o = f"bond_class.shank_ear.tensile_strength={s_t:.9g}" + (f";{extra}" if extra else "")
+            o = ";".join(x for x in (shank, f"bond_class.shank_ear.tensile_strength={s_t:.9g}", extra) if x)
             run_all(fmu_path, 1, cache, [(spec_ed, o)])
             tried[s_t] = values(cache, spec_ed, o)[("ED", "F_detach", "N")]
             print(f"  ED S_T {s_t / 1e6:.2f} MPa: F_detach {tried[s_t]:.1f} N", flush=True)
         return math.log(tried[s_t] / target)
 
-    x0 = math.log(s_ref)
+    x0 = math.log(s_start)
     g0 = g(x0)
     x1 = x0 - g0  # F ∝ S_T as the first guess
     try:
-        root_scalar(g, x0=x0, x1=x1, method="secant", xtol=0.01, maxiter=4)
+        root_scalar(g, x0=x0, x1=x1, method="secant", xtol=0.005, maxiter=4)
     except (RuntimeError, ValueError, ZeroDivisionError):
         pass
     s_best, f_best = min(tried.items(), key=lambda t: abs(math.log(t[1] / target)))
@@ -473,8 +484,53 @@ def fit_ed(fmu_path, cache, ec):
         # No strength brings the detachment force within 30 %: the force is not a smooth
         # function of S_T here (a jump between mechanisms), so keep Table 5.5 and report.
         print(f"  ED: no S_T within 30 % of {target} N (best {f_best:.0f} N); Table 5.5 value kept", flush=True)
-        return {"tensile_strength": s_ref, "force": tried[math.exp(x0)], "kept_reference": True, "runs": runs}
-    return {"tensile_strength": s_best, "force": f_best, "log_residual": math.log(f_best / target), "runs": runs}
+        return {"kept_reference": True, "runs": runs}
+    print(f"  ED: S_T {s_best / 1e6:.3f} MPa gives {f_best:.1f} N ({100 * (f_best / target - 1):+.1f} %)", flush=True)
+    return {"tensile_strength": s_best, "shank_modulus": ED_SHANK_MODULUS, "force": f_best,
+            "log_residual": math.log(f_best / target), "runs": runs}
+
+
+def ed_tables(ed, command):
+    """The TOML lines of the fitted [bond_class.shank] and [bond_class.shank_ear] tables."""
+    e = toml_float(ed["shank_modulus"])
+    pct = 100 * (ed["force"] / measured.MEAS["ED"]["pooled_mean_N"] - 1)
+    return ["[bond_class.shank]", f'source = "{ED_SHANK_SOURCE}; Table 5.5: nu 0.2; assumption 5 (unbreakable)"',
+            f"youngs_modulus = {e}", "poisson_ratio = 0.2", 'tensile_strength = "inf"', 'shear_strength = "inf"',
+            'compressive_strength = "inf"', "strength_cov = [0.0, 0.0, 0.0]", "radius_multiplier = 1.0", "",
+            "[bond_class.shank_ear]",
+            'source = "fitted: S_T to the ED detachment force 457.3 N (4.2.6) by a secant over real ED runs; E_B as the '
+            'shank (7.2; the thesis varies shank and shank-ear E_B as one parameter, Table 5.6); Table 5.5: nu 0.2, zeta_T 0.0, '
+            'Lambda 1.0; assumptions 6, 7"',
+            f"youngs_modulus = {e}", "poisson_ratio = 0.2", f"tensile_strength = {toml_float(ed['tensile_strength'])}",
+            'shear_strength = "inf"', 'compressive_strength = "inf"', "strength_cov = [0.0, 0.0, 0.0]",
+            'strength_cov_note = "zeta_T = 0.0 in Table 5.5, contradicting assumption 9 (same zeta for all bonds, 0.1)"',
+            "radius_multiplier = 1.0", 'radius_note = "Lambda = 1.0 of min(r_shank = 5.25 mm, r_ear sphere) -> r_b = 5.25 mm"',
+            f"detachment_force_N = {ed['force']:.2f}", f"residual_pct = {pct:+.2f}",
+            f"secant_runs = {fmt([[float(a), float(b)] for a, b in ed['runs']])}",
+            'secant_runs_note = "[S_T MPa, recorded detachment force N] of each ED run of the fit"',
+            f"command = {fmt(command)}", ""]
+
+
+def replace_tables(text, names, lines):
+    """`text` with the tables `names` (consecutive, in this order) replaced by `lines`."""
+    start = text.index(f"[{names[0]}]")
+    end = text.index(f"[{names[-1]}]")
+    end = text.find("\n[", end + 1)
+    end = len(text) if end < 0 else end + 1
+    return text[:start] + "\n".join(lines) + "\n" + text[end:].lstrip("\n")
+
+
+HEADER_KEPT = "# Everything not listed per internode, under [interaction.ear_*] or in the shank tables is the reference set"
+HEADER_KEPT_BEFORE_ED = "# Everything not listed per internode or under [interaction.ear_*] is the reference set"
+
+
+def rewrite_ed(path, ed, command):
+    """Replace the shank tables of a fitted set in place (`--ed-only`)."""
+    if ed.get("kept_reference"):
+        raise SystemExit(f"ED: no shank-ear strength within 30 % (runs {ed['runs']}); {path} left as it is")
+    text = path.read_text().replace(HEADER_KEPT_BEFORE_ED, HEADER_KEPT, 1)
+    path.write_text(replace_tables(text, ["bond_class.shank", "bond_class.shank_ear"], ed_tables(ed, command)))
+    print(f"rewrote the shank tables of {path}")
 
 
 def tool_contact_at_reference(x_start, fitted):
@@ -602,8 +658,9 @@ def previous_fit(path):
     if "fit_note" in sh:  # kept Table 5.5: carry the scan over
         runs = json.loads(sh["fit_note"].split("= ", 1)[1].split("]]", 1)[0] + "]]")
         ed = {"tensile_strength": sh["tensile_strength"], "kept_reference": True, "runs": runs}
-    elif "tensile_strength_fitted" in sh:
-        raise SystemExit(f"{path}: a fitted shank–ear strength cannot be carried over yet; calibrate without --start")
+    elif "secant_runs" in sh:  # fitted (fit_ed): carried over with its own command
+        ed = {"tensile_strength": sh["tensile_strength"], "shank_modulus": t["bond_class"]["shank"]["youngs_modulus"],
+              "force": sh["detachment_force_N"], "runs": sh["secant_runs"], "command": sh["command"]}
     else:
         ed = None
     chain = t["fit"].get("previous_commands", []) + [t["fit"]["command"]]
@@ -728,7 +785,7 @@ def write_set(factors, ec, ed, sens, history, command, best, first_tag="referenc
     lines = [
         f"# maizedem — parameter set CALIBRATED FOR THE COARSE (default) RESOLUTION; generated by",
         f"# `{command}` on {datetime.date.today()} — do not edit by hand, rerun the command.",
-        "# Everything not listed per internode or under [interaction.ear_*] is the reference set",
+        HEADER_KEPT,
         "# (Tables 5.4, 5.5), copied below unchanged. Factors and residuals are in [fit].",
         "",
         "schema_version = 1",
@@ -744,13 +801,7 @@ def write_set(factors, ec, ed, sens, history, command, best, first_tag="referenc
                              f"(secant runs [S_T MPa, F N] = {ed['runs']}: the deck either breaks the wedged bond by bending "
                              f"or lets the ear slip and stretch the shank, nothing between); Table 5.5 kept\"") + body[end:]
     elif ed:
-        sec = body.index("[bond_class.shank_ear]")
-        end = body.index("\n[", sec + 1)
-        block = body[sec:end].replace("tensile_strength = 45e6", f"tensile_strength = {ed['tensile_strength']:.4g}\n"
-                                      f"tensile_strength_fitted = \"fitted to the ED detachment force 457.3 N (python -m maizedem.calibrate): "
-                                      f"{ed['force']:.1f} N; secant runs [S_T MPa, F N] = {ed['runs']}; Table 5.5: 45e6\"", 1)
-        assert block != body[sec:end], "reference.toml: shank_ear tensile_strength line not found"
-        body = body[:sec] + block + body[end:]
+        body = replace_tables(body, ["bond_class.shank", "bond_class.shank_ear"], ed_tables(ed, ed.get("command", command)))
     lines.append(body.rstrip())
     lines.append("")
     if PITH:
@@ -870,7 +921,11 @@ def main(argv=None):
                     "stored point; repeatable, also per internode; combines with --skin-yield-strains")
     ap.add_argument("--ec-only", action="store_true", help="refit only the ear-sheet restitutions (EC) and rewrite those "
                     "tables of data/parameters/calibrated-coarse.toml in place")
+    ap.add_argument("--ed-only", action="store_true", help="refit only the shank-ear tensile strength (ED; shank E_B of "
+                    "7.2) and rewrite the shank tables of data/parameters/calibrated-coarse.toml in place")
     args = ap.parse_args(argv)
+    if args.ec_only and args.ed_only:
+        raise SystemExit("--ec-only and --ed-only: one at a time (each rewrites its own tables)")
     global PITH, LOSS
     PITH = args.pith or bool(args.start and start_has_pith(args.start))
     LOSS = args.loss
@@ -916,6 +971,9 @@ def main(argv=None):
     if args.ec_only:
         rewrite_ec(OUT_TOML, fit_ec(path, args.jobs, cache), command)
         return 0
+    if args.ed_only:  # the shipped set's EC restitution is in the FMU's calibrated-coarse
+        rewrite_ed(OUT_TOML, fit_ed(path, cache, spec_ed=f"ED?set={SET_NAME}"), command)
+        return 0
     internodes = list(range(1, 11))
     if args.start:
         x_start, ec, ed, chain = previous_fit(args.start)
@@ -957,7 +1015,7 @@ def main(argv=None):
         print("3. EC restitution", flush=True)
         ec = fit_ec(path, args.jobs, cache)
         print("3b. ED shank-ear tensile strength", flush=True)
-        ed = fit_ed(path, cache, ec)
+        ed = fit_ed(path, cache, extra=f"interaction.ear.steel.restitution={ec['steel']['restitution']:.9g}" if "steel" in ec else "")
 
     # history[p] = [(x, {key: (simulated, measured)})], the first at the start (reference) set
     # (only the fitted internodes: the others' tables are copied from the start set)

@@ -195,7 +195,7 @@ def test_overrides_and_seed_parameters(make, vr):
 
 
 @pytest.mark.parametrize("scenario,count,names,slot", [
-    ("ED?set=calibrated-coarse", "probe_count", "probe_names", "probe_{}"),  # 15 probes
+    ("ED?set=calibrated-coarse", "probe_count", "probe_names", "probe_{}"),  # 16 probes: every slot
     ("CB?set=calibrated-coarse", "class_count", "class_names", "broken_bonds_class_{}"),  # 25 classes
 ])
 def test_every_probe_and_class_of_the_experiments_has_a_slot(scenario, count, names, slot, make, vr):

@@ -173,6 +173,10 @@ def test_start_set_carries_its_factors_ec_and_ed(monkeypatch):
     if ed is not None and ed.get("kept_reference"):
         assert ed["tensile_strength"] == shipped["bond_class"]["shank_ear"]["tensile_strength"]
         assert all(len(r) == 2 for r in ed["runs"]) and len(ed["runs"]) >= 2
+    elif ed is not None:  # fitted (--ed-only): its values and its own command
+        assert ed["tensile_strength"] == shipped["bond_class"]["shank_ear"]["tensile_strength"]
+        assert ed["shank_modulus"] == shipped["bond_class"]["shank"]["youngs_modulus"] == shipped["bond_class"]["shank_ear"]["youngs_modulus"]
+        assert ed["command"] == shipped["bond_class"]["shank_ear"]["command"] and all(len(r) == 2 for r in ed["runs"])
     assert chain[-1] == shipped["fit"]["command"] and all(c.startswith("python -m maizedem.calibrate") for c in chain)
 
 
@@ -206,6 +210,56 @@ def test_ec_only_rewrites_just_the_ear_tables(tmp_path):
     assert ec["steel"] == {"restitution": 0.3123, "residuals_pct": {"axial": 1.5, "radial": -2.25},
                            "command": "python -m maizedem.calibrate --ec-only"}
     assert "\n".join(calibrate.ec_table("steel", "ear_steel", ec["steel"])) in path.read_text()
+
+
+def test_ed_only_rewrites_just_the_shank_tables(tmp_path, monkeypatch):
+    """`--ed-only` replaces [bond_class.shank] and [bond_class.shank_ear] in place; everything
+    else stays; a later --start fit carries the values, runs and command over, and writes the
+    same tables again."""
+    path = tmp_path / "set.toml"
+    path.write_text(calibrate.OUT_TOML.read_text())
+    ed = {"tensile_strength": 34.8e6, "shank_modulus": 200e6, "force": 455.0, "runs": [[33.0, 426.0], [36.0, 476.7]]}
+    calibrate.rewrite_ed(path, ed, "python -m maizedem.calibrate --ed-only")
+    old, new = tomllib.loads(calibrate.OUT_TOML.read_text()), tomllib.loads(path.read_text())
+    sh, se = new["bond_class"]["shank"], new["bond_class"]["shank_ear"]
+    assert sh["youngs_modulus"] == se["youngs_modulus"] == 200e6 and se["tensile_strength"] == 34.8e6
+    assert se["detachment_force_N"] == 455.0 and se["secant_runs"] == [[33.0, 426.0], [36.0, 476.7]]
+    assert math.isclose(se["residual_pct"], 100 * (455.0 / 457.3 - 1), abs_tol=0.005)
+    for key in ("shank", "shank_ear"):
+        old["bond_class"].pop(key), new["bond_class"].pop(key)
+    assert new == old
+    _, _, back, _ = calibrate.previous_fit(path)
+    assert back == dict(ed, command="python -m maizedem.calibrate --ed-only")
+    assert "\n".join(calibrate.ed_tables(back, back["command"])) in path.read_text()
+    with pytest.raises(SystemExit, match="no shank-ear strength"):
+        calibrate.rewrite_ed(path, {"kept_reference": True, "runs": [[45.0, 168.4]]}, "x")
+
+
+def test_ed_fit_finds_the_strength_of_a_smooth_branch_and_reports_a_jump(monkeypatch):
+    """fit_ed's secant on ln F(ln S_T), with runs replaced by known force laws: a linear branch
+    (the stretched shank: F = 17.9 N/MPa × S_T − 165 N, near the measured ones) is solved to
+    the secant's tolerance; a jump that skips the measured force is reported, not fitted."""
+    target = calibrate.measured.MEAS["ED"]["pooled_mean_N"]
+    seen = []
+
+    def fake(law):
+        def run_all(fmu_path, jobs, cache, todo):
+            seen.extend(o for _, o in todo)
+
+        def values(cache, s, o):
+            s_t = float(o.split("bond_class.shank_ear.tensile_strength=")[1].split(";")[0])
+            return {("ED", "F_detach", "N"): law(s_t / 1e6)}
+        monkeypatch.setattr(calibrate, "run_all", run_all)
+        monkeypatch.setattr(calibrate, "values", values)
+
+    fake(lambda mpa: 17.9 * mpa - 165.0)
+    ed = calibrate.fit_ed("x.fmu", None, spec_ed="ED?set=calibrated-coarse")
+    assert abs(ed["force"] / target - 1) < 0.01, ed
+    assert math.isclose(ed["tensile_strength"] / 1e6, (target + 165.0) / 17.9, rel_tol=0.01)
+    assert ed["shank_modulus"] == calibrate.ED_SHANK_MODULUS and len(ed["runs"]) <= 5
+    assert all("bond_class.shank.youngs_modulus=200000000" in o and "bond_class.shank_ear.youngs_modulus=200000000" in o for o in seen)
+    fake(lambda mpa: 180.0 if mpa < 60 else 900.0)
+    assert calibrate.fit_ed("x.fmu", None)["kept_reference"]
 
 
 def test_pith_switches_the_runs_and_the_section_b_groups(monkeypatch, tmp_path):

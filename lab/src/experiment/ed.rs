@@ -79,14 +79,19 @@
 //! pairs (i, j > i) in particle order before the explicit bonds — checked by a test):
 //! `shank_ear_axial`, `shank_ear_stress` (E.40), `shank_ear_intact`; `attached_tool_force` =
 //! tool_force ÷ intact (the ratio output is 0 when the divisor is 0, so it is the tool force
-//! while attached, 0 after), `detachment_force` = its running max (the peak tool force before
-//! the break; it still holds the plates' first impact on the ear, ∝ v^1.2, ≈ 50–90 N at the
-//! default rate, and, with the front plate, the impacts of the ear slipping out of its wedge,
-//! which can exceed the stretching peak — then `shank_ear_peak_axial` is the cleaner figure),
-//! `detachment_displacement` likewise; `peak_tool_force` = running max of
-//! tool_force over the whole run (after the break it catches the loose ear's impacts);
-//! peaks of the bond's axial force and stress; the ear's speed, vertical velocity, lift and
-//! turn; `quasi_static_index`.
+//! while attached, 0 after), `acquired_attached_force` = its mean over each sample of the
+//! testing machine (100 Hz, [ED] acquisition_rate_hz, over the same deck travel: 1/rate of
+//! the period in our faster run), `detachment_force` = the running max of that (the peak
+//! force the machine recorded before the break: the detachment force), and
+//! `detachment_force_instant` = the running max of the every-step force. The two differ by
+//! the sub-sample impacts: the plates' first touch on the ear (∝ v^1.2, ≈ 50–90 N at the
+//! default rate) and, with the front plate, the ear slipping out of its wedge onto the plate
+//! (measured, shank E_B 200 MPa, S_T 33 MPa: 562 N every step, a spike of well under a
+//! sample, against the 426 N recorded at the break, 228 mm). `detachment_displacement` = the
+//! deck travel at the break; `peak_tool_force` = running max of tool_force over the whole run
+//! (after the break it catches the loose ear's impacts); peaks of the bond's axial force and
+//! stress; the ear's vertical velocity, lift and turn; `quasi_static_index` (16 probes, the
+//! FMU's limit).
 //!
 //! **Options.** `resolution`, `set`, `rate` (default [`DEFAULT_RATE`], `stalk=clamped`
 //! [`DEFAULT_RATE_CLAMPED`]), `mass`, `seed`, `stalk` = `rigid` | `clamped`, `gravity` =
@@ -197,6 +202,9 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
     let front_start = number(&app, "ED", "front_plate_start_mm")? * 1e-3;
     let front_drop = number(&app, "ED", "front_plate_top_below_deck_mm")? * 1e-3;
     let front_thick = number(&app, "ED", "front_plate_thickness_mm")? * 1e-3;
+    // The testing machine's samples cover the same deck travel as in the test, so in our
+    // faster run each lasts 1/rate of the machine's sample period.
+    let acquisition_window = 1.0 / (number(&app, "ED", "acquisition_rate_hz")? * rate);
     let g = 9.81;
     let placement: toml::Table = toml::from_str(include_str!("../../../data/plant.toml")).map_err(|e| LabError::Parse(format!("data/plant.toml: {e}")))?;
     let pl = |key: &str| -> Result<f64> {
@@ -342,12 +350,13 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
         OutputDef { bond: Some(0), quantity: "intact".into(), ..probe("shank_ear_intact", "1", "1 while the shank–ear bond holds") },
         OutputDef { ratio_of: Some(["tool_force".into(), "shank_ear_intact".into()]), ..probe("attached_tool_force", "N", "tool force while the shank–ear bond holds, 0 after") },
         OutputDef { ratio_of: Some(["tool_displacement".into(), "shank_ear_intact".into()]), ..probe("attached_displacement", "m", "tool displacement while the shank–ear bond holds, 0 after") },
-        OutputDef { running_max: Some("attached_tool_force".into()), ..probe("detachment_force", "N", "peak deck force before the shank–ear bond broke (the detachment force)") },
+        OutputDef { block_mean_of: Some("attached_tool_force".into()), window: Some(acquisition_window), ..probe("acquired_attached_force", "N", "attached_tool_force as the testing machine records it: its mean over each 100 Hz sample's deck travel") },
+        OutputDef { running_max: Some("acquired_attached_force".into()), ..probe("detachment_force", "N", "peak of the recorded deck force before the shank–ear bond broke (the detachment force)") },
+        OutputDef { running_max: Some("attached_tool_force".into()), ..probe("detachment_force_instant", "N", "peak of the every-step deck force before the break (holds sub-sample impacts)") },
         OutputDef { running_max: Some("attached_displacement".into()), ..probe("detachment_displacement", "m", "deck displacement when the shank–ear bond broke") },
         OutputDef { running_max: Some("tool_force".into()), ..probe("peak_tool_force", "N", "peak deck force over the whole run (after the break: impacts of the loose ear)") },
         OutputDef { running_max: Some("shank_ear_axial".into()), ..probe("shank_ear_peak_axial", "N", "largest axial force of the shank–ear bond") },
         OutputDef { running_max: Some("shank_ear_stress".into()), ..probe("shank_ear_peak_stress", "Pa", "largest tensile stress of the shank–ear bond") },
-        OutputDef { clump: Some("ear".into()), quantity: "velocity".into(), component: Some("norm".into()), ..probe("ear_speed", "m/s", "speed of the ear") },
         OutputDef { clump: Some("ear".into()), quantity: "velocity".into(), component: Some("z".into()), ..probe("ear_velocity_z", "m/s", "vertical velocity of the ear") },
         OutputDef { clump: Some("ear".into()), quantity: "displacement".into(), component: Some("z".into()), ..probe("ear_lift", "m", "rise of the ear's centre of mass") },
         OutputDef { clump: Some("ear".into()), quantity: "rotation".into(), component: Some("y".into()), ..probe("ear_turn", "rad", "rotation of the ear about Y (− = tip up, towards horizontal)") },
@@ -546,7 +555,7 @@ mod tests {
         let s = Scenario::load(&spec).unwrap();
         let mut run = s.build().unwrap();
         let names = run.output_names().to_vec();
-        let pick = ["time", "tool_displacement", "tool_force", "detachment_force", "detachment_displacement", "peak_tool_force", "shank_ear_axial", "shank_ear_stress", "ear_lift", "ear_turn", "ear_speed", "broken_bonds", "quasi_static_index"];
+        let pick = ["time", "tool_displacement", "tool_force", "detachment_force", "detachment_displacement", "peak_tool_force", "shank_ear_axial", "shank_ear_stress", "ear_lift", "ear_turn", "detachment_force_instant", "broken_bonds", "quasi_static_index"];
         let idx: Vec<usize> = pick.iter().map(|p| names.iter().position(|n| n == p).unwrap()).collect();
         eprintln!("{} dt {:.3e} steps {:.0}", s.name(), run.dt(), s.duration() / run.dt());
         eprintln!("{}", pick.join(" "));

@@ -222,6 +222,8 @@ pub fn probe(name: &str, unit: &str, description: &str) -> OutputDef {
         at: None,
         change_of: None,
         ratio_of: None,
+        block_mean_of: None,
+        window: None,
         quantity: String::new(),
         component: None,
         unit: unit.into(),
