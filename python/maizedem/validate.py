@@ -133,8 +133,9 @@ def features(exp, p, run):
         out[("F_max", "N")] = float(f[k])
         out[("DoP", "mm")] = float(s[k] * 1e3)
     elif exp == "ED":
-        # the engine's running maximum of the deck force while the ear is attached (every
-        # step, not only the samples); after the break the loose ear's impacts don't count
+        # the engine's running maximum, while the ear is attached, of the deck force as the
+        # testing machine recorded it (means over its 100 Hz samples; ed.rs); after the
+        # break the loose ear's impacts don't count
         out[("F_detach", "N")] = float(c["detachment_force"][-1])
     elif exp == "EC":
         spec = run["spec"]

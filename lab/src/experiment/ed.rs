@@ -63,6 +63,9 @@
 //! 109 N at 86 mm, in compression). Pure tension could not give the thesis's 457 N anyway:
 //! N/A = S_T at 3.5 kN (40 MPa × π (5.25 mm)²). The thesis's 118.8–125.2 mm is not reached
 //! with our placement of the shank and the ear.
+//! `set=calibrated-coarse` (the default; the shank at 7.2's 200 MPa, S_T 34.7 MPa fitted by
+//! `calibrate --ed-only`) takes the calibrated-thesis path and breaks at 228 mm: 455.8 N
+//! recorded (100 Hz means, below), 562 N every step (the wedge-slip impact at ≈ 66 mm).
 //!
 //! **Stalk** (`stalk=`): `rigid` (default) — every stalk sphere Fixed, no stalk bonds, the
 //! IN-5 core left out (unreachable inside the fixed skin); the shank is bonded to fixed skin
@@ -438,6 +441,23 @@ mod tests {
 
     fn file(q: &str) -> ScenarioFile {
         build(&Options::parse(q).unwrap()).unwrap()
+    }
+
+    /// Each recorded sample covers the deck travel of one 100 Hz sample of the test (3.5): at
+    /// `rate` times the test's speed it lasts 1/(100 rate) s, and the detachment force is the
+    /// running maximum of those means.
+    #[test]
+    fn the_recorded_force_is_the_machines_100_hz_mean() {
+        for rate in [3.0, 5.0] {
+            let f = file(&format!("rate={rate}"));
+            let out = |n: &str| f.outputs.iter().find(|o| o.name == n).unwrap_or_else(|| panic!("no output {n}"));
+            let acquired = out("acquired_attached_force");
+            assert_eq!(acquired.block_mean_of.as_deref(), Some("attached_tool_force"));
+            assert!((acquired.window.unwrap() - 1.0 / (100.0 * rate)).abs() < 1e-15);
+            assert_eq!(out("detachment_force").running_max.as_deref(), Some("acquired_attached_force"));
+            assert_eq!(out("detachment_force_instant").running_max.as_deref(), Some("attached_tool_force"));
+            assert!(f.outputs.len() <= 16, "{} probes: the FMU exposes 16", f.outputs.len());
+        }
     }
 
     #[test]
