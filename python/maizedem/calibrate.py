@@ -32,7 +32,8 @@ a bond class scaled together, so the failure strain of the thesis stays, except 
                       from the skin E_P). Tool indentation vs crushed-skin compaction: a soft
                       E_P keeps the SC end force down but puts mm of contact compliance under
                       the TB tool (docs/calibration.md); bounds 0.5 <= k <= 400
-and, plant-wide, the ear–sheet restitution per sheet (EC). Metrics: SC F(κ = 0.75) and work,
+and, plant-wide, the ear–sheet restitution per sheet (EC) and the shank–ear tensile strength
+(ED, at the shank E_B of 7.2; `--ed-only` refits it alone). Metrics: SC F(κ = 0.75) and work,
 LC F_max, F_constant and work, TB F_max, F_ultimate, DoP (Eq. 4.20) and work, DC work.
 
 `--start SET.toml` starts from a fitted set (its factors are the first point, the
