@@ -37,7 +37,10 @@ pub const DEFAULT_RATE: f64 = 200.0;
 /// thesis's 0.1 (5.3.1) is a factor on a single-spring estimate √(m_min/k_max); our limit
 /// is already the network's 2/ω_max (or Rayleigh's), so less margin is needed. Measured
 /// (SC, coarse IN-4, rate 200): work to κ = 0.75 of 35.55 / 35.64 / 32.63 J at 0.3 / 0.5
-/// / 0.9 — 0.5 is converged, 0.9 is not.
+/// / 0.9 — 0.5 is converged, 0.9 is not. At 0.7 with calibrated-coarse (2026-12-14, vs 0.5):
+/// SC IN-4 F(κ = 0.75) −0.7 %, work +1.2 %; LC IN-4 F_max +1.3 %; TB IN-1 work −2.9 %; SC
+/// IN-8 work +4.7 % (Section B's seed-to-seed spread is ±4–8 %), at 0.65–0.75× the wall time:
+/// a candidate for a faster main job once a full report has been re-validated at it.
 pub(super) const DT_SAFETY: f64 = 0.5;
 
 /// Gap (m) between the tool and the sample at the start.
