@@ -492,24 +492,27 @@ def fit_ed(fmu_path, cache, spec_ed="ED?set=reference", extra="", s_start=40e6):
 
 
 def ed_tables(ed, command):
-    """The TOML lines of the fitted [bond_class.shank] and [bond_class.shank_ear] tables."""
-    e = toml_float(ed["shank_modulus"])
+    """The TOML lines of the fitted [bond_class.shank] and [bond_class.shank_ear] tables: the
+    reference tables with the fitted E_B (both) and S_T (shank–ear), the result and the command."""
     pct = 100 * (ed["force"] / measured.MEAS["ED"]["pooled_mean_N"] - 1)
-    return ["[bond_class.shank]", f'source = "{ED_SHANK_SOURCE}; Table 5.5: nu 0.2; assumption 5 (unbreakable)"',
-            f"youngs_modulus = {e}", "poisson_ratio = 0.2", 'tensile_strength = "inf"', 'shear_strength = "inf"',
-            'compressive_strength = "inf"', "strength_cov = [0.0, 0.0, 0.0]", "radius_multiplier = 1.0", "",
-            "[bond_class.shank_ear]",
-            'source = "fitted: S_T to the ED detachment force 457.3 N (4.2.6) by a secant over real ED runs; E_B as the '
-            'shank (7.2; the thesis varies shank and shank-ear E_B as one parameter, Table 5.6); Table 5.5: nu 0.2, zeta_T 0.0, '
-            'Lambda 1.0; assumptions 6, 7"',
-            f"youngs_modulus = {e}", "poisson_ratio = 0.2", f"tensile_strength = {toml_float(ed['tensile_strength'])}",
-            'shear_strength = "inf"', 'compressive_strength = "inf"', "strength_cov = [0.0, 0.0, 0.0]",
-            'strength_cov_note = "zeta_T = 0.0 in Table 5.5, contradicting assumption 9 (same zeta for all bonds, 0.1)"',
-            "radius_multiplier = 1.0", 'radius_note = "Lambda = 1.0 of min(r_shank = 5.25 mm, r_ear sphere) -> r_b = 5.25 mm"',
-            f"detachment_force_N = {ed['force']:.2f}", f"residual_pct = {pct:+.2f}",
-            f"secant_runs = {fmt([[float(a), float(b)] for a, b in ed['runs']])}",
-            'secant_runs_note = "[S_T MPa, recorded detachment force N] of each ED run of the fit"',
-            f"command = {fmt(command)}", ""]
+    fitted = {
+        "shank": {"source": f"{ED_SHANK_SOURCE}; Table 5.5: nu 0.2; assumption 5 (unbreakable)",
+                  "youngs_modulus": ed["shank_modulus"]},
+        "shank_ear": {"source": "fitted: S_T to the ED detachment force 457.3 N (4.2.6) by a secant over real ED runs; E_B as the "
+                                "shank (7.2; the thesis varies shank and shank-ear E_B as one parameter, Table 5.6); Table 5.5: "
+                                "nu 0.2, zeta_T 0.0, Lambda 1.0; assumptions 6, 7",
+                      "youngs_modulus": ed["shank_modulus"], "tensile_strength": ed["tensile_strength"]},
+    }
+    lines = []
+    for cls, values in fitted.items():
+        lines.append(f"[bond_class.{cls}]")
+        lines += [f"{k} = {fmt(values.get(k, v))}" for k, v in bond_ref(cls).items()]
+        lines.append("")
+    lines[-1:] = [f"detachment_force_N = {ed['force']:.2f}", f"residual_pct = {pct:+.2f}",
+                  f"secant_runs = {fmt([[float(a), float(b)] for a, b in ed['runs']])}",
+                  'secant_runs_note = "[S_T MPa, recorded detachment force N] of each ED run of the fit"',
+                  f"command = {fmt(command)}", ""]
+    return lines
 
 
 def replace_tables(text, names, lines):
@@ -713,11 +716,7 @@ def rewrite_ec(path, ec, command):
     rest of the set, its fit and its header stay as they are."""
     text = path.read_text()
     for sheet, key in EC_TABLES:
-        head = f"[interaction.{key}]"
-        start = text.index(head)
-        end = text.find("\n[", start + 1)
-        end = len(text) if end < 0 else end + 1
-        text = text[:start] + "\n".join(ec_table(sheet, key, dict(ec[sheet], command=command))) + "\n\n" + text[end:].lstrip("\n")
+        text = replace_tables(text, [f"interaction.{key}"], ec_table(sheet, key, dict(ec[sheet], command=command)) + [""])
     path.write_text(text)
     print(f"rewrote the EC tables of {path}")
 
