@@ -64,9 +64,10 @@ class ScenarioInfo:
             slave.freeInstance()
 
 
-def simulate(fmu_path, scenario, stop_time, samples=200, outputs=None, start_values=None):
-    """simulate_fmu on a scenario; returns the fmpy result array."""
+def simulate(fmu_path, scenario, stop_time, samples=200, outputs=None, start_values=None, step_finished=None):
+    """simulate_fmu on a scenario; returns the fmpy result array. `step_finished(time,
+    recorder)` returning False ends the run after that sample (fmpy's callback)."""
     values = {"scenario": scenario}
     values.update(start_values or {})
     return simulate_fmu(str(fmu_path), start_values=values, stop_time=stop_time,
-                        output_interval=stop_time / samples, output=outputs)
+                        output_interval=stop_time / samples, output=outputs, step_finished=step_finished)

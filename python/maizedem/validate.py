@@ -57,10 +57,40 @@ def vtk_stem(vtk_dir, spec):
     return str(pathlib.Path(vtk_dir) / spec.replace("?", "_").replace("&", "_").replace("=", "-"))
 
 
-def run_one(fmu_path, spec, overrides="", fraction=1.0, vtk_dir=None):
+def feature_end_m(spec):
+    """Tool displacement after the preload (m) at which the features of `spec` end (SC, LC:
+    κ = 0.75; TB: the 30 mm stroke), or None where they need the whole run."""
+    exp = spec.split("?")[0]
+    if exp in ("SC", "LC"):
+        return 0.75 * measured.virtual_diameter_mm(int(spec.split("internode=")[1].split("&")[0])) * 1e-3
+    return STROKE_TB_M if exp == "TB" else None
+
+
+def stop_past(exp, end_m):
+    """fmpy `step_finished` callback that ends a run at the first sample past `end_m` of
+    tool displacement after the preload: the scenarios run a margin further (for a late
+    preload), and nothing a feature reads lies beyond that sample, so the features are those
+    of the whole run."""
+    state = {}
+
+    def step_finished(time, recorder):
+        if "cols" not in state:
+            names = [c[0] for c in recorder.cols]
+            state["cols"] = (names.index("tool_displacement"), names.index("tool_force"))
+        i_s, i_f = state["cols"]
+        row = recorder.rows[-1]
+        if "s0" not in state and row[i_f] >= PRELOAD[exp]:
+            state["s0"] = row[i_s]
+        return not ("s0" in state and row[i_s] - state["s0"] > end_m)
+
+    return step_finished
+
+
+def run_one(fmu_path, spec, overrides="", fraction=1.0, vtk_dir=None, early_stop=True):
     """Simulate one experiment (with optional parameter `overrides`, "name=value;…", for
     `fraction` of its duration, writing VTK_FRAMES + 1 VTK frames into `vtk_dir` if given);
-    returns its curves (numpy arrays) and metadata."""
+    returns its curves (numpy arrays) and metadata. `early_stop` ends SC, LC and TB runs
+    one sample past the end of their features (`stop_past`)."""
     t0 = time.time()
     start = {"overrides": overrides} if overrides else {}
     info = fmu.ScenarioInfo(fmu_path, spec, start)
@@ -69,7 +99,10 @@ def run_one(fmu_path, spec, overrides="", fraction=1.0, vtk_dir=None):
         start = dict(start, vtk_path=vtk_stem(vtk_dir, spec), vtk_every=SAMPLES // VTK_FRAMES)
     probes = [f"probe_{k + 1}" for k in range(len(info.probe_names))]
     outputs = ["tool_displacement", "tool_force", "tool_work", "kinetic_energy", "broken_bonds"] + probes
-    res = fmu.simulate(fmu_path, spec, info.duration, samples=SAMPLES, outputs=outputs, start_values=start)
+    # VTK runs go to the end: the frames cover the whole scenario
+    end_m = feature_end_m(spec) if early_stop and not vtk_dir else None
+    stop = stop_past(spec.split("?")[0], end_m) if end_m is not None else None
+    res = fmu.simulate(fmu_path, spec, info.duration, samples=SAMPLES, outputs=outputs, start_values=start, step_finished=stop)
     curves = {"time": np.array(res["time"])}
     for o in outputs:
         name = info.probe_names[probes.index(o)] if o in probes else o

@@ -40,6 +40,28 @@ def test_validation_report_and_vtk_frames(fmu_path, tmp_path):
         assert "POINTS 23 " in frames[0].read_text()  # the ear: 23 spheres (Table 5.3)
 
 
+
+def test_early_stop_keeps_the_features_of_the_whole_run(fmu_path):
+    # SC IN-6, the cheapest compression: the stopped run ends one sample past κ = 0.75
+    # (the scenario runs to κ = 0.80), and every feature equals that of the whole run
+    spec = "SC?internode=6&set=calibrated-coarse&resolution=coarse"
+    whole = validate.run_one(str(fmu_path), spec, early_stop=False)
+    stopped = validate.run_one(str(fmu_path), spec)
+    n_whole, n_stopped = len(whole["curves"]["time"]), len(stopped["curves"]["time"])
+    assert n_whole == validate.SAMPLES + 1
+    assert n_stopped < n_whole
+    c = stopped["curves"]
+    s0, _ = validate.after_preload(c["tool_displacement"], c["tool_force"], validate.PRELOAD["SC"])
+    end = validate.feature_end_m(spec)
+    assert s0[-1] > end >= s0[-2]  # stopped at the first sample past the end of the features
+    # the same samples up to the stop
+    for k in ("tool_displacement", "tool_force"):
+        assert (c[k] == whole["curves"][k][:n_stopped]).all()
+    f_whole, f_stopped = validate.features("SC", 6, whole), validate.features("SC", 6, stopped)
+    assert set(f_whole) == {("F_kappa_0.75", "N"), ("work", "J")}
+    assert f_stopped == f_whole
+    assert validate.feature_end_m("DC?internode=6") is None  # DC's work is the whole run's
+
 # A log-linear "model" with known factors and sensitivities, for the fit step. Columns:
 # skin_transversal, skin_longitudinal, skin_longitudinal_stiffness, core, skin_particles,
 # skin_geometry_contact (its bounds are 0.5-400; the common ones 0.02-5), core_particles.
