@@ -168,6 +168,10 @@ pub struct Clump {
     /// dashpot gets the share S_n,i / ΣS_n of the clump's mass (see `world::inertial`).
     /// Scratch: recomputed before the contact forces of every step, so not in a snapshot.
     pub contact_stiffness: f64,
+    /// Σ normal spring force (N) of its members' contacts in this step (scratch, as above).
+    pub contact_spring_force: f64,
+    /// Deepest overlap (m) among its members' contacts in this step (scratch, as above).
+    pub contact_depth: f64,
 }
 
 impl Clump {
@@ -186,7 +190,21 @@ impl Clump {
         member_count: 0,
         motion: Motion::Free,
         contact_stiffness: 0.0,
+        contact_spring_force: 0.0,
+        contact_depth: 0.0,
     };
+
+    /// Local exponent q = d ln F / d ln δ of its contacts this step: the summed normal spring
+    /// force F against the deepest overlap δ, whose derivative is the summed stiffness. One
+    /// Hertz contact, or several equally deep, give 1.5; members engaging one after another
+    /// (a convex body of spheres lying on a sheet) give more. None without contact.
+    pub fn contact_exponent(&self) -> Option<f64> {
+        if self.contact_spring_force > 0.0 {
+            Some(self.contact_depth * self.contact_stiffness / self.contact_spring_force)
+        } else {
+            None
+        }
+    }
 
     /// World-frame inertia tensor (kg·m²), unscaled.
     pub fn inertia_world(&self) -> Mat3 {

@@ -18,7 +18,7 @@ use crate::body::{union_mass_properties, Clump, ClumpMass, Motion, Particle, Sph
 use crate::bond::{self, breakage, kinematics, Bond, BondClass, BondStatus, BondStiffness, FailureMode, MAX_BOND_CLASSES};
 use crate::buffers::WorldBuffers;
 use crate::contact::hertz_mindlin::HertzMindlin;
-use crate::contact::{ContactInput, ContactLaw, Pair, WallPair};
+use crate::contact::{ClumpRestitution, ContactInput, ContactLaw, Pair, WallPair};
 use crate::detect::{self, CellGrid};
 use crate::diagnostics::Diagnostics;
 use crate::error::{check_finite, Error, Result, Store, TimeStepCriterion};
@@ -47,6 +47,8 @@ pub struct WorldConfig {
     pub seed: u64,
     /// Refuse a time step above the stability limit (on by default).
     pub check_time_step: bool,
+    /// How clump impacts are damped: per member sphere (E.6, default) or as one body.
+    pub clump_restitution: ClumpRestitution,
 }
 
 impl Default for WorldConfig {
@@ -59,6 +61,7 @@ impl Default for WorldConfig {
             skin: 0.0,
             seed: 0,
             check_time_step: true,
+            clump_restitution: ClumpRestitution::Spheres,
         }
     }
 }
@@ -798,7 +801,9 @@ impl<S: Storage> World<S> {
     }
 
     /// Stage 3 (before the contact forces): the total normal stiffness of each clump's
-    /// contacts, by which they share the clump's mass (`inertial`). Only clump members count.
+    /// contacts, by which they share the clump's mass (`inertial`), and, for body restitution,
+    /// its summed spring force and deepest overlap (`Clump::contact_exponent`). Only clump
+    /// members count.
     fn clump_contact_stiffness(&mut self) {
         if self.clumps.is_empty() {
             return;
@@ -806,7 +811,14 @@ impl<S: Storage> World<S> {
         let cs = self.clumps.as_mut_slice();
         for c in cs.iter_mut() {
             c.contact_stiffness = 0.0;
+            c.contact_spring_force = 0.0;
+            c.contact_depth = 0.0;
         }
+        let add = |c: &mut Clump, props: &PairProps, radius: f64, overlap: f64| {
+            c.contact_stiffness += HertzMindlin.normal_stiffness(props, radius, overlap);
+            c.contact_spring_force += HertzMindlin.normal_spring_force(props, radius, overlap);
+            c.contact_depth = c.contact_depth.max(overlap);
+        };
         let ps = self.particles.as_slice();
         for pair in self.pairs.as_slice() {
             let (a, b) = (&ps[pair.i as usize], &ps[pair.j as usize]);
@@ -817,10 +829,9 @@ impl<S: Storage> World<S> {
             let overlap = reach - (a.position - b.position).norm();
             if overlap > 0.0 {
                 let props = &self.props[a.material as usize][b.material as usize];
-                let k_n = HertzMindlin.normal_stiffness(props, a.radius * b.radius / reach, overlap);
                 for p in [a, b] {
                     if p.motion == Motion::ClumpMember {
-                        cs[p.clump as usize].contact_stiffness += k_n;
+                        add(&mut cs[p.clump as usize], props, a.radius * b.radius / reach, overlap);
                     }
                 }
             }
@@ -836,7 +847,7 @@ impl<S: Storage> World<S> {
             let overlap = a.radius - proximity(&sh.shape, body, &a.position).distance;
             if overlap > 0.0 {
                 let props = &self.props[a.material as usize][body.material as usize];
-                cs[a.clump as usize].contact_stiffness += HertzMindlin.normal_stiffness(props, a.radius, overlap);
+                add(&mut cs[a.clump as usize], props, a.radius, overlap);
             }
         }
     }
@@ -845,6 +856,7 @@ impl<S: Storage> World<S> {
     fn contact_forces(&mut self, d: &mut Diagnostics) {
         let dt = self.config.dt;
         let s = self.config.density_scale;
+        let mode = self.config.clump_restitution;
         let ps = self.particles.as_mut_slice();
         let cs = self.clumps.as_slice();
         let mut energy = 0.0;
@@ -886,6 +898,7 @@ impl<S: Storage> World<S> {
                 lever_i,
                 lever_j,
                 dt,
+                body_exponent: body_exponent(a, cs, mode).or_else(|| body_exponent(b, cs, mode)),
             };
             let out = HertzMindlin.evaluate(props, &input, &mut pair.tangential);
             pair.touching = true;
@@ -910,6 +923,7 @@ impl<S: Storage> World<S> {
     fn geometry_forces(&mut self, d: &mut Diagnostics) {
         let dt = self.config.dt;
         let s = self.config.density_scale;
+        let mode = self.config.clump_restitution;
         let ps = self.particles.as_mut_slice();
         let cs = self.clumps.as_slice();
         let bodies = self.bodies.as_mut_slice();
@@ -945,6 +959,7 @@ impl<S: Storage> World<S> {
                 lever_i: (xc - a.position).norm(),
                 lever_j: 0.0,
                 dt,
+                body_exponent: body_exponent(a, cs, mode),
             };
             let out = HertzMindlin.evaluate(props, &input, &mut w.tangential);
             w.touching = true;
@@ -1478,6 +1493,16 @@ fn inertial(p: &Particle, cs: &[Clump], s: f64, k_n: f64) -> (f64, f64) {
             }
         }
         _ => (f64::INFINITY, f64::INFINITY),
+    }
+}
+
+/// The local exponent of the clump `p` belongs to, when clump impacts are damped as one body
+/// (`ClumpRestitution::Body`); None for a lone particle or per-sphere damping.
+#[inline]
+fn body_exponent(p: &Particle, cs: &[Clump], mode: ClumpRestitution) -> Option<f64> {
+    match (mode, p.motion) {
+        (ClumpRestitution::Body, Motion::ClumpMember) => cs[p.clump as usize].contact_exponent(),
+        _ => None,
     }
 }
 

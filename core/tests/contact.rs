@@ -3,6 +3,7 @@
 //! e1  undamped Hertz impact (sphere–plane, sphere–sphere): peak force, contact time;
 //! e2  damped impact: coefficient of restitution vs the input e, and its speed independence;
 //! e3  a rigid clump landing flat on several members rebounds with e too;
+//! e4  a clump whose members engage one after another: below e per sphere, e as one body;
 //! f1  sliding onset of a rigid tripod clump on an incline at tan θ = μ;
 //! f2  rolling friction (type A): deceleration (5/7) μ_r g of a sphere rolling without slip.
 
@@ -363,6 +364,61 @@ fn e3_flat_clump_rebounds_with_e_whatever_its_member_count() {
             assert!(rel(cor, single) < 2e-3, "N = {n}, e = {e}: COR {cor} vs {single}");
             assert!(rel(cor, e) < 0.01, "N = {n}, e = {e}: COR {cor}");
         }
+    }
+}
+
+/// A rigid clump of 5 spheres in a row, its members raised by gap·k² (k = −2…2) so they
+/// touch the plane one pair after another (a convex body of spheres lying on a sheet),
+/// falling at `v`. Returns (COR, the largest local exponent of its contacts).
+fn staggered_clump_impact(e: f64, v: f64, mode: ClumpRestitution) -> (f64, f64) {
+    let dt = plane_hertz().t_c(v) / 4000.0;
+    let mut w = world(5, 0, WorldConfig { dt, clump_restitution: mode, ..Default::default() });
+    let g = w.add_material(grain()).unwrap();
+    let s = w.add_material(steel()).unwrap();
+    w.set_interaction(g, s, interaction(e, 0.5, 0.0)).unwrap();
+    let body = w.add_geometry_body(GeometryBody::at(Vec3::zeros(), s)).unwrap();
+    w.add_shape(body, Shape::Plane { point: Vec3::zeros(), normal: Vec3::z() }).unwrap();
+    // the gaps: a fifth of the deepest overlap of one Hertz contact carrying the whole clump
+    let h = plane_hertz();
+    let m = 5.0 * h.m;
+    let depth = (15.0 * m * v * v / (16.0 * h.e * R.sqrt())).powf(0.4);
+    let gap = 0.2 * depth;
+    let centres: Vec<Vec3> = (-2..=2).map(|k: i32| Vec3::new(1.5 * R * k as f64, 0.0, R + 1e-7 + gap * (k * k) as f64)).collect();
+    w.add_clump(&centres, &[R; 5], g, 0, ClumpMass::Density(RHO), Motion::Free).unwrap();
+    w.set_clump_velocity(0, Vec3::new(0.0, 0.0, -v), Vec3::zeros()).unwrap();
+    let (mut started, mut q_max) = (false, 0.0f64);
+    for _ in 0..10_000_000u64 {
+        w.step().unwrap();
+        if w.diagnostics().geometry_contacts > 0 {
+            started = true;
+            q_max = q_max.max(w.clumps()[0].contact_exponent().unwrap_or(0.0));
+        } else if started {
+            return (w.clumps()[0].velocity.z / v, q_max);
+        }
+    }
+    panic!("impact did not finish");
+}
+
+/// Members engaging one after another make the clump's summed force rise faster than δ^1.5
+/// (local exponent up to 2.4 here), and E.6's dashpot, set for δ^1.5, then damps it below e.
+/// Body restitution sets each member's dashpot for the clump's exponent
+/// (`dashpot_prefactor`): the clump rebounds with e. The symmetric clump does not turn, so
+/// this is the 1-DOF problem of a power law, exact up to the exponent varying in the impact.
+#[test]
+fn e4_staggered_clump_rebounds_with_e_as_one_body() {
+    use maizedem_core::contact::hertz_mindlin::dashpot_prefactor;
+    assert!(rel(dashpot_prefactor(1.5), 2.0 * (5.0f64 / 6.0).sqrt()) < 1e-15);
+    assert!(rel(dashpot_prefactor(1.0), 2.0) < 1e-15);
+    for e in [0.34, 0.42, 0.7] {
+        let (spheres, q) = staggered_clump_impact(e, 1.0, ClumpRestitution::Spheres);
+        let (body, q_body) = staggered_clump_impact(e, 1.0, ClumpRestitution::Body);
+        println!("staggered clump, e = {e}: COR per sphere {spheres:.4} (max exponent {q:.3}), as one body {body:.4} (max exponent {q_body:.3})");
+        assert!(q > 2.0, "e = {e}: the members did not engage progressively (max exponent {q})");
+        assert!(spheres < e * 0.985, "e = {e}: per-sphere damping gave {spheres}, not below e");
+        // the exponent varies in the impact (1.5 to 2.4), so e is not exact: measured
+        // 0.3332 / 0.4144 / 0.6980 (−2.0 / −1.3 / −0.3 %) against per sphere −7.8 / −5.9 / −2.1 %
+        assert!(rel(body, e) < 0.025, "e = {e}: body restitution gave COR {body}");
+        assert!(rel(body, e) < rel(spheres, e) / 3.0, "e = {e}: body {body} not much nearer e than per sphere {spheres}");
     }
 }
 

@@ -6,8 +6,8 @@ use std::path::Path;
 
 use maizedem_core::math::{quat_from_rotation_vector, rotation_vector};
 use maizedem_core::{
-    BondClass, Capacity, ClumpMass, Error as CoreError, GeometryBody, Integrator, Interaction, LawKind, Material, Owned, PlasticParams,
-    Quat, Shape, SphereDesc, Store, Vec3, World, WorldBuffers, WorldConfig,
+    BondClass, Capacity, ClumpMass, ClumpRestitution, Error as CoreError, GeometryBody, Integrator, Interaction, LawKind, Material, Owned,
+    PlasticParams, Quat, Shape, SphereDesc, Store, Vec3, World, WorldBuffers, WorldConfig,
 };
 
 use crate::error::{LabError, Result};
@@ -180,6 +180,14 @@ impl Names {
     }
 }
 
+fn clump_restitution(name: &str) -> ClumpRestitution {
+    if name == "body" {
+        ClumpRestitution::Body
+    } else {
+        ClumpRestitution::Spheres
+    }
+}
+
 fn integrator(name: &str) -> Integrator {
     if name == "explicit_euler" {
         Integrator::ExplicitEuler
@@ -262,6 +270,7 @@ impl Run {
             skin: n.skin,
             seed: n.seed,
             check_time_step: true,
+            clump_restitution: clump_restitution(&n.clump_restitution),
         };
         let mut w = World::new(WorldBuffers::with_capacity(cap), config)?;
         let mut names = Names {

@@ -111,6 +111,14 @@ pub struct Numerics {
     /// Seed of the bond-strength stream.
     #[serde(default)]
     pub seed: u64,
+    /// How clump impacts are damped: "spheres" (default; E.6 per member contact, as EDEM) or
+    /// "body" (the clump's restitution as one body, core `ClumpRestitution::Body`).
+    #[serde(default = "default_clump_restitution")]
+    pub clump_restitution: String,
+}
+
+fn default_clump_restitution() -> String {
+    "spheres".into()
 }
 
 fn default_safety() -> f64 {
@@ -125,7 +133,16 @@ fn one() -> f64 {
 
 impl Default for Numerics {
     fn default() -> Self {
-        Numerics { dt: 0.0, dt_safety: 0.5, integrator: default_integrator(), gravity: [0.0; 3], density_scale: 1.0, skin: 0.0, seed: 0 }
+        Numerics {
+            dt: 0.0,
+            dt_safety: 0.5,
+            integrator: default_integrator(),
+            gravity: [0.0; 3],
+            density_scale: 1.0,
+            skin: 0.0,
+            seed: 0,
+            clump_restitution: default_clump_restitution(),
+        }
     }
 }
 
@@ -1005,6 +1022,9 @@ impl Scenario {
         }
         if !matches!(f.numerics.integrator.as_str(), "symplectic_euler" | "explicit_euler") {
             return bad(format!("numerics.integrator '{}' is not symplectic_euler or explicit_euler", f.numerics.integrator));
+        }
+        if !matches!(f.numerics.clump_restitution.as_str(), "spheres" | "body") {
+            return bad(format!("numerics.clump_restitution '{}' is not spheres or body", f.numerics.clump_restitution));
         }
         let mut names = BTreeMap::new();
         for m in &f.materials {

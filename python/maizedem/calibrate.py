@@ -6,7 +6,7 @@ scipy, through the MaizeLab FMU (fmpy). Writes data/parameters/calibrated-coarse
                                  [--start-at P:GROUP=K,...] [--loss linear|soft_l1|huber|cauchy]
     python -m maizedem.calibrate --start SET.toml [--skin-yield-strains 0.045,0.022] [--try P:GROUP=K,...[,skin_yield_strain=E][,skin_hardening=H]]
                                  [--internodes ...]
-    python -m maizedem.calibrate --ec-only
+    python -m maizedem.calibrate --ec-only [--ear-body-restitution]
     python -m maizedem.calibrate --ed-only
 
 Why a calibration: the reference set (Tables 5.4, 5.5) was calibrated by the thesis for its
@@ -86,6 +86,11 @@ EC: scipy.optimize.least_squares over the restitution of each sheet with real ru
 orientations share one value per sheet, so one residual of the two can stay). `--ec-only`
 refits just these two values and rewrites their tables of the set in place (each table keeps
 its residuals and the command); a later `--start` fit carries them over.
+`--ear-body-restitution` fits EC and ED with the ear's restitution as one body (the ear's
+spheres engage one after another when it lands on its side, and E.6, set for one Hertz
+contact, damps that curve more: CR radial < axial at one e; ours, not the thesis's model)
+and writes `[model] ear_body_restitution = true`; a start set with it, or the rewritten set
+of `--ec-only` / `--ed-only`, implies it.
 
 Every run is cached in out/calibration/runs.json (by scenario and overrides, for one FMU
 build), so an interrupted calibration resumes. Nothing physical is computed here: every number comes from
@@ -115,6 +120,12 @@ GROUPS = {"A": ["skin_transversal", "skin_longitudinal", "skin_longitudinal_stif
                 "skin_geometry_contact", "core_particles"],
           "B": ["skin_transversal", "skin_longitudinal", "skin_longitudinal_stiffness", "skin_particles"]}
 PITH = False  # the Section B pith is modelled (--pith); set once by main()
+EAR_BODY = False  # the ear's restitution is one body's (--ear-body-restitution); set once by main()
+
+
+def ear_suffix():
+    """The EC / ED scenario option of EAR_BODY (the reference set's own is per sphere)."""
+    return "&ear_restitution=body" if EAR_BODY else ""
 EXPERIMENTS = ("SC", "LC", "TB", "DC")
 DC_INTERNODES = (1, 10)  # the only measured DC works (4.2.5)
 PERTURBATION = 0.5
@@ -426,7 +437,7 @@ def fit_ec(fmu_path, jobs, cache):
     table = measured.metrics_table()
     out = {}
     for sheet in ("steel", "polyethylene"):
-        specs = [f"EC?sheet={sheet}&orientation={o}&set=reference" for o in ("axial", "radial")]
+        specs = [f"EC?sheet={sheet}&orientation={o}&set=reference{ear_suffix()}" for o in ("axial", "radial")]
         meas = [table[("EC", f"bounce_{sheet}_{o}", "mm")][0][0] for o in ("axial", "radial")]
 
         def resid(x, specs=specs, meas=meas, sheet=sheet):
@@ -631,8 +642,24 @@ def candidate_points(x_start, yield_grid, tries, fitted):
 
 def start_has_pith(path):
     """Whether a fitted set models the Section B pith (`[model] section_b_pith`)."""
+    return start_model_switch(path, "section_b_pith")
+
+
+def start_model_switch(path, key):
+    """Whether a fitted set switches `[model] key` on."""
     with open(path, "rb") as f:
-        return bool(tomllib.load(f).get("model", {}).get("section_b_pith", False))
+        return bool(tomllib.load(f).get("model", {}).get(key, False))
+
+
+def model_lines(pith, ear_body):
+    """The [model] table of the switches that are on (none: no table)."""
+    if not (pith or ear_body):
+        return []
+    what = ([("the Section B pith of data/plant.toml [structure.section_B_pith]", "--pith")] if pith else []) + \
+        ([("the ear's restitution as one body (core ClumpRestitution::Body)", "--ear-body-restitution")] if ear_body else [])
+    lines = ["[model]", f'source = "ours, not the thesis: {"; ".join(w for w, _ in what)} (python -m maizedem.calibrate '
+             + " ".join(o for _, o in what) + ')"']
+    return lines + (["section_b_pith = true"] if pith else []) + (["ear_body_restitution = true"] if ear_body else []) + [""]
 
 
 def start_fit_values(path, key):
@@ -711,10 +738,18 @@ def ec_table(sheet, key, fit):
     return lines
 
 
-def rewrite_ec(path, ec, command):
+def rewrite_ec(path, ec, command, ear_body=False):
     """Replace the [interaction.ear_*] tables of a fitted set in place (`--ec-only`): the
-    rest of the set, its fit and its header stay as they are."""
+    rest of the set, its fit and its header stay as they are; with `ear_body` (fitted as
+    one body) its [model] table also switches `ear_body_restitution` on."""
     text = path.read_text()
+    if ear_body:
+        parsed = tomllib.loads(text)
+        lines = model_lines(parsed.get("model", {}).get("section_b_pith", False), True)
+        if "model" in parsed:
+            text = replace_tables(text, ["model"], lines)
+        else:
+            text = text.replace("[interaction.ear_steel]", "\n".join(lines) + "\n[interaction.ear_steel]", 1)
     for sheet, key in EC_TABLES:
         text = replace_tables(text, [f"interaction.{key}"], ec_table(sheet, key, dict(ec[sheet], command=command)) + [""])
     path.write_text(text)
@@ -804,10 +839,7 @@ def write_set(factors, ec, ed, sens, history, command, best, first_tag="referenc
         body = replace_tables(body, ["bond_class.shank", "bond_class.shank_ear"], ed_tables(ed, ed.get("command", command)))
     lines.append(body.rstrip())
     lines.append("")
-    if PITH:
-        lines += ["[model]",
-                  'source = "ours, not the thesis: the Section B pith of data/plant.toml [structure.section_B_pith] (python -m maizedem.calibrate --pith)"',
-                  "section_b_pith = true", ""]
+    lines += model_lines(PITH, EAR_BODY)
     for sheet, key in EC_TABLES:
         if sheet in ec:
             lines += ec_table(sheet, key, ec[sheet]) + [""]
@@ -899,6 +931,9 @@ def main(argv=None):
     ap.add_argument("--start", default=None, help="a fitted set (TOML) to start from instead of the reference set; "
                     "its EC and ED results are kept")
     ap.add_argument("--pith", action="store_true", help="model the Section B pith (ours, not the thesis); implied by a start set with it")
+    ap.add_argument("--ear-body-restitution", action="store_true", help="fit EC and ED with the ear's restitution as one "
+                    "body (ours, not the thesis: the set's [model] ear_body_restitution); implied by a start set, or with "
+                    "--ec-only / --ed-only by the rewritten set, with it")
     ap.add_argument("--internodes", default=None, help="fit only these (e.g. 6,7,8,9,10); the others keep the start set's factors")
     ap.add_argument("--neighbour-starts", action="store_true", help="with --start: each fitted internode also tries "
                     "its same-section neighbours' factors and starts from the best of them")
@@ -926,8 +961,11 @@ def main(argv=None):
     args = ap.parse_args(argv)
     if args.ec_only and args.ed_only:
         raise SystemExit("--ec-only and --ed-only: one at a time (each rewrites its own tables)")
-    global PITH, LOSS
+    global PITH, LOSS, EAR_BODY
     PITH = args.pith or bool(args.start and start_has_pith(args.start))
+    in_place = args.ec_only or args.ed_only
+    EAR_BODY = args.ear_body_restitution or bool(args.start and start_model_switch(args.start, "ear_body_restitution")) \
+        or bool(in_place and start_model_switch(OUT_TOML, "ear_body_restitution"))
     LOSS = args.loss
     if args.internodes and not args.start:
         raise SystemExit("--internodes needs --start (the set the other internodes keep)")
@@ -969,8 +1007,11 @@ def main(argv=None):
     path = pathlib.Path(args.fmu) if args.fmu else fmu.build()
     cache = Cache(cache_path, hashlib.sha256(path.read_bytes()).hexdigest())
     if args.ec_only:
-        rewrite_ec(OUT_TOML, fit_ec(path, args.jobs, cache), command)
+        rewrite_ec(OUT_TOML, fit_ec(path, args.jobs, cache), command, ear_body=EAR_BODY)
         return 0
+    if args.ed_only and EAR_BODY and not start_model_switch(OUT_TOML, "ear_body_restitution"):
+        raise SystemExit(f"--ed-only --ear-body-restitution: {OUT_TOML} does not say ear_body_restitution; "
+                         "refit EC first (--ec-only --ear-body-restitution), rebuild the FMU, then --ed-only")
     if args.ed_only:  # the shipped set's EC restitution is in the FMU's calibrated-coarse
         rewrite_ed(OUT_TOML, fit_ed(path, cache, spec_ed=f"ED?set={SET_NAME}"), command)
         return 0
@@ -1015,7 +1056,7 @@ def main(argv=None):
         print("3. EC restitution", flush=True)
         ec = fit_ec(path, args.jobs, cache)
         print("3b. ED shank-ear tensile strength", flush=True)
-        ed = fit_ed(path, cache, extra=f"interaction.ear.steel.restitution={ec['steel']['restitution']:.9g}" if "steel" in ec else "")
+        ed = fit_ed(path, cache, spec_ed="ED?set=reference" + ear_suffix(), extra=f"interaction.ear.steel.restitution={ec['steel']['restitution']:.9g}" if "steel" in ec else "")
 
     # history[p] = [(x, {key: (simulated, measured)})], the first at the start (reference) set
     # (only the fitted internodes: the others' tables are copied from the start set)

@@ -234,6 +234,33 @@ def test_ec_only_rewrites_just_the_ear_tables(tmp_path):
     assert "\n".join(calibrate.ec_table("steel", "ear_steel", ec["steel"])) in path.read_text()
 
 
+
+def test_ec_only_as_one_body_switches_the_model_table_on(tmp_path):
+    """`--ec-only --ear-body-restitution` also writes `[model] ear_body_restitution = true`,
+    keeping the set's other switches, and adds the table to a set without one."""
+    fit = {"steel": {"restitution": 0.3446, "residuals_pct": {"axial": 2.07, "radial": -1.85}},
+           "polyethylene": {"restitution": 0.4179, "residuals_pct": {"axial": 3.54, "radial": -3.35}}}
+    shipped = tomllib.loads(calibrate.OUT_TOML.read_text())
+    path = tmp_path / "set.toml"
+    path.write_text(calibrate.OUT_TOML.read_text())
+    calibrate.rewrite_ec(path, fit, "python -m maizedem.calibrate --ec-only --ear-body-restitution", ear_body=True)
+    new = tomllib.loads(path.read_text())
+    assert new["model"]["ear_body_restitution"] is True
+    assert new["model"]["section_b_pith"] == shipped["model"]["section_b_pith"]
+    assert calibrate.start_model_switch(path, "ear_body_restitution")
+    # a set without [model]: the table goes in before the ear tables
+    text = calibrate.OUT_TOML.read_text()
+    start = text.index("[model]")
+    bare = text[:start] + text[text.index("\n[", start) + 1:]
+    assert "model" not in tomllib.loads(bare)
+    path.write_text(bare)
+    calibrate.rewrite_ec(path, fit, "c", ear_body=True)
+    new = tomllib.loads(path.read_text())
+    assert new["model"] == {"source": new["model"]["source"], "ear_body_restitution": True}
+    assert new["interaction"]["ear_steel"]["restitution"] == 0.3446
+    assert "[model]" in path.read_text().split("[interaction.ear_steel]")[0]
+    assert calibrate.model_lines(False, False) == []
+
 def test_ed_only_rewrites_just_the_shank_tables(tmp_path, monkeypatch):
     """`--ed-only` replaces [bond_class.shank] and [bond_class.shank_ear] in place; everything
     else stays; a later --start fit carries the values, runs and command over, and writes the

@@ -44,6 +44,12 @@ pub fn stresses(k: &BondStiffness, l: &LocalLoad) -> BondStresses {
 /// when several did, the one furthest past its strength.
 #[inline]
 pub fn check(s: &BondStresses, strength: &[f64; 3]) -> Option<FailureMode> {
+    // Nearly every bond is far from its strength: skip the divisions then. s < 0.999·σ
+    // gives s/σ < 1 for any σ ≥ 0 (σ = 0: s < 0), so the result is that of the ratios.
+    const SCREEN: f64 = 0.999;
+    if s.tensile < SCREEN * strength[0] && s.compressive < SCREEN * strength[1] && s.shear < SCREEN * strength[2] {
+        return None;
+    }
     let ratios = [
         (s.tensile / strength[0], FailureMode::Tension),
         (s.compressive / strength[1], FailureMode::Compression),

@@ -22,11 +22,27 @@ pub struct HertzMindlin;
 /// 2 √(5/6), the damping prefactor of E.5 and E.13.
 const DAMP: f64 = 1.825_741_858_350_553_7;
 
+/// Dashpot prefactor for a force–overlap curve F ∝ δ^q: with c = 2 √((q + 1)/(2q)) |β| √(m S),
+/// S = dF/dδ and β of E.6, the coefficient of restitution is e for every e and speed
+/// (measured by integrating the 1-DOF impact: q = 1 / 1.5 / 2 / 2.5 / 3 need 2 / 1.8257 /
+/// 1.7321 / 1.6733 / 1.6330 for e = 0.2 … 0.9). q = 1 is the linear spring's 2, q = 1.5
+/// E.5's 2 √(5/6).
+#[inline]
+pub fn dashpot_prefactor(q: f64) -> f64 {
+    2.0 * sqrt((q + 1.0) / (2.0 * q))
+}
+
 impl ContactLaw for HertzMindlin {
     /// S_n = 2 E* √(r* δ_n) (E.7).
     #[inline]
     fn normal_stiffness(&self, p: &PairProps, radius: f64, overlap: f64) -> f64 {
         2.0 * p.e_star * sqrt(radius * overlap)
+    }
+
+    /// 4/3 E* √r* δ^1.5 (E.2).
+    #[inline]
+    fn normal_spring_force(&self, p: &PairProps, radius: f64, overlap: f64) -> f64 {
+        4.0 / 3.0 * p.e_star * sqrt(radius * overlap) * overlap
     }
 
     #[inline]
@@ -38,7 +54,9 @@ impl ContactLaw for HertzMindlin {
         let f_spring = 4.0 / 3.0 * p.e_star * sqrt_rd * d;
         let s_n = self.normal_stiffness(p, c.radius, d);
         let vn = c.relative_velocity.dot(&n); // < 0 approaching
-        let c_n = -DAMP * p.beta * sqrt(s_n * c.mass); // ≥ 0 since β ≤ 0
+        // A clump as one body: the dashpot of its summed curve's exponent (`dashpot_prefactor`).
+        let damp_n = c.body_exponent.map_or(DAMP, dashpot_prefactor);
+        let c_n = -damp_n * p.beta * sqrt(s_n * c.mass); // ≥ 0 since β ≤ 0
         let f_normal = f_spring - c_n * vn;
         let f_press = f_normal.max(0.0);
         let mut dissipation = c_n * vn * vn;

@@ -79,6 +79,24 @@ pub struct ContactInput {
     pub lever_j: f64,
     /// Time step (s).
     pub dt: f64,
+    /// With body restitution (`ClumpRestitution::Body`), the local force–overlap exponent of
+    /// the clump this contact belongs to (`Clump::contact_exponent`): the law sets its normal
+    /// dashpot so that the clump as one body rebounds with e. None: the contact's own law.
+    pub body_exponent: Option<f64>,
+}
+
+/// How the contacts of a rigid clump damp its impacts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum ClumpRestitution {
+    /// Every member contact is damped as a lone sphere's (E.5–E.6, as EDEM): a clump whose
+    /// members engage one after another (summed force rising faster than δ^1.5) rebounds
+    /// below e.
+    #[default]
+    Spheres,
+    /// The restitution is the clump's, as one body: each member's normal dashpot is set for
+    /// the local exponent of the clump's summed force–overlap curve, so a clump rebounds with
+    /// e however many of its spheres engage (ours, not the thesis's model).
+    Body,
 }
 
 /// What a contact law returns.
@@ -107,4 +125,8 @@ pub trait ContactLaw {
     /// Normal stiffness dF_n/dδ_n (N/m) at overlap `overlap` and equivalent radius `radius`:
     /// the world shares a clump's mass among its contacts by it.
     fn normal_stiffness(&self, p: &PairProps, radius: f64, overlap: f64) -> f64;
+
+    /// Normal spring force (N) at overlap `overlap` and equivalent radius `radius`: with the
+    /// stiffness it gives a clump's force–overlap exponent (`Clump::contact_exponent`).
+    fn normal_spring_force(&self, p: &PairProps, radius: f64, overlap: f64) -> f64;
 }

@@ -14,6 +14,13 @@
 //! and falls before the ear leaves. Its running maximum is the clamped model's CR, 0.42 for
 //! e = 0.338 instead of 0.338. A radial drop may strike several times within a few ms (the
 //! ear rocks on its near-equal sphere radii), and the apex counts them all, as the camera did.
+//!
+//! Lying on its side the ear's spheres engage one after another, so its summed contact force
+//! stiffens faster than one Hertz contact's δ^1.5, and E.6's dashpot damps it more: per sphere
+//! (`ear_restitution=spheres`, the thesis's model) a radial drop bounces 8–10 % lower than an
+//! axial one at the same e, where the measured CRs are equal. `ear_restitution=body` (the
+//! default of a set with `[model] ear_body_restitution`, as calibrated-coarse) damps the ear
+//! as one body (core `ClumpRestitution::Body`).
 
 use super::{apparatus, number, probe, Options};
 use crate::error::{LabError, Result};
@@ -22,10 +29,11 @@ use crate::scenario::{ClumpDef, GeometryDef, Meta, MotionDef, Numerics, OutputDe
 
 /// Build the EC scenario.
 pub fn build(o: &Options) -> Result<ScenarioFile> {
-    o.only(&["sheet", "orientation"])?;
+    o.only(&["sheet", "orientation", "ear_restitution"])?;
     let sheet = o.choice("sheet", &["steel", "polyethylene"])?;
     let orientation = o.choice("orientation", &["axial", "radial"])?;
     let set = ParameterSet::load(&o.set)?;
+    let clump_restitution = o.ear_restitution(&set)?;
     let ear = Ear::load()?;
     let app = apparatus()?;
     let drop = number(&app, "EC", "drop_height_mm")? * 1e-3;
@@ -52,7 +60,7 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
     outputs.push(OutputDef { clump: Some("ear".into()), quantity: "angular_velocity".into(), component: Some("norm".into()), ..probe("ear_spin", "rad/s", "angular speed of the ear") });
     Ok(ScenarioFile {
         scenario: Meta {
-            name: format!("EC?sheet={sheet}&orientation={orientation}&set={}", o.set),
+            name: format!("EC?sheet={sheet}&orientation={orientation}&set={}{}", o.set, o.ear_restitution_suffix()),
             description: format!(
                 "Ear collision: ear ({} spheres, {:.1} g) dropped {drop} m {orientation} onto {sheet}; impact speed {speed:.4} m/s (parameter set {})",
                 ear.spheres.len(),
@@ -68,6 +76,7 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
             dt_safety: 0.2,
             gravity: [0.0, 0.0, -g],
             density_scale: o.mass,
+            clump_restitution,
             ..Numerics::default()
         },
         capacity: Default::default(),
@@ -111,7 +120,12 @@ mod tests {
 
     /// Bounce height (m) of one drop and the ear–sheet restitution it used.
     fn drop(sheet: &str, orientation: &str) -> (f64, f64) {
-        let f = build(&Options::parse(&format!("sheet={sheet}&orientation={orientation}")).unwrap()).unwrap();
+        drop_with(sheet, orientation, "")
+    }
+
+    /// `drop` with more options (`&key=value…`).
+    fn drop_with(sheet: &str, orientation: &str, more: &str) -> (f64, f64) {
+        let f = build(&Options::parse(&format!("sheet={sheet}&orientation={orientation}{more}")).unwrap()).unwrap();
         let e = f.interactions.iter().find(|i| i.materials.contains(&f.materials[0].name) && i.materials.contains(&f.materials[1].name)).unwrap().restitution;
         let mut run = Scenario::from_file(f.clone()).unwrap().build().unwrap();
         run.advance_to(f.scenario.duration).unwrap();
@@ -145,20 +159,38 @@ mod tests {
         }
     }
 
-    /// The measured CR does not depend on the direction (4.2.6). The rigid clump shares its
-    /// mass among the contacts' dashpots and lands lying at rest, so a radial drop bounces
-    /// within 15 % of an axial one (shipped set: −7.6 % steel, −10.3 % polyethylene; the
-    /// measured radial bounce is 0 % / +4.9 %). At the old restitutions (0.338 / 0.663),
-    /// with the whole mass at each contact and the axis horizontal it was −40 % and −73 %;
-    /// with the share alone, −10 % and −39 % (the ear rocked on its widest sphere).
+    /// The measured CR does not depend on the direction (4.2.6: the radial bounce is 0 % /
+    /// +4.9 % off the axial one on steel / polyethylene). Lying on its side, the ear's spheres
+    /// engage one after another, and E.6's dashpot, set for one Hertz contact, damps that
+    /// stiffening curve more: per sphere the radial drop bounces 7.5 % / 10.6 % lower at the
+    /// shipped restitutions (0.3446 / 0.4179; before that, with the whole mass at each contact
+    /// and the axis horizontal, −40 % / −73 % at 0.338 / 0.663). The shipped set damps the ear as
+    /// one body (`[model] ear_body_restitution`): −3.7 % / −2.2 %.
     #[test]
-    fn radial_bounce_is_near_the_axial_one() {
+    fn radial_bounce_is_near_the_axial_one_as_one_body() {
         for sheet in ["steel", "polyethylene"] {
-            let (axial, _) = drop(sheet, "axial");
-            let (radial, _) = drop(sheet, "radial");
-            let rel = radial / axial - 1.0;
-            eprintln!("{sheet}: axial {:.1} mm, radial {:.1} mm ({:+.1} %)", axial * 1e3, radial * 1e3, 100.0 * rel);
-            assert!(rel.abs() < 0.15, "{sheet}: radial {radial} vs axial {axial}");
+            let gap = |more: &str| {
+                let (axial, _) = drop_with(sheet, "axial", more);
+                let (radial, _) = drop_with(sheet, "radial", more);
+                eprintln!("{sheet}{more}: axial {:.1} mm, radial {:.1} mm ({:+.1} %)", axial * 1e3, radial * 1e3, 100.0 * (radial / axial - 1.0));
+                radial / axial - 1.0
+            };
+            let (body, spheres) = (gap(""), gap("&ear_restitution=spheres"));
+            assert!(body.abs() < 0.05, "{sheet}: radial {body:+.4} off the axial bounce as one body");
+            assert!(spheres < -0.06, "{sheet}: per sphere the radial bounce is only {spheres:+.4} off the axial one");
+            assert!(body.abs() < 0.6 * spheres.abs(), "{sheet}: body {body:+.4} vs per sphere {spheres:+.4}");
         }
+    }
+
+    #[test]
+    fn ear_restitution_is_the_sets_unless_given() {
+        let numerics = |q: &str| build(&Options::parse(q).unwrap()).unwrap().numerics.clump_restitution;
+        assert_eq!(numerics("sheet=steel"), "body"); // calibrated-coarse: [model] ear_body_restitution
+        assert_eq!(numerics("sheet=steel&set=reference"), "spheres");
+        assert_eq!(numerics("sheet=steel&set=reference&ear_restitution=body"), "body");
+        let f = build(&Options::parse("sheet=steel&ear_restitution=spheres").unwrap()).unwrap();
+        assert_eq!(f.numerics.clump_restitution, "spheres");
+        assert!(f.scenario.name.ends_with("&ear_restitution=spheres"), "{}", f.scenario.name);
+        assert!(build(&Options::parse("sheet=steel&ear_restitution=soft").unwrap()).is_err());
     }
 }

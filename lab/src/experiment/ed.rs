@@ -184,7 +184,7 @@ fn front_plate_mesh(start: f64, end: f64, half: f64, drop: f64, thick: f64) -> S
 
 /// Build the ED scenario.
 pub fn build(o: &Options) -> Result<ScenarioFile> {
-    o.only(&["gravity", "stalk", "front_plate"])?;
+    o.only(&["gravity", "stalk", "front_plate", "ear_restitution"])?;
     let gravity_on = o.choice("gravity", &["off", "on"])? == "on";
     let front_mode = o.choice("front_plate", &["on", "none"])?;
     let front_on = front_mode == "on";
@@ -192,6 +192,7 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
     let rigid = stalk_mode == "rigid";
     let rate = o.rate.unwrap_or(if rigid { DEFAULT_RATE } else { DEFAULT_RATE_CLAMPED });
     let set = ParameterSet::load(&o.set)?;
+    let clump_restitution = o.ear_restitution(&set)?;
     let plant = o.plant(&set)?;
     let ear = Ear::load()?;
     let shank = Shank::load()?;
@@ -370,7 +371,7 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
     let front = if front_on { format!("front plate closing the slot beyond {:.0} mm from the stalk axis", front_start * 1e3) } else { "no front plate (slot open to the plates' end)".into() };
     Ok(ScenarioFile {
         scenario: Meta {
-            name: format!("ED?resolution={}&set={}&rate={rate}&mass={}&seed={}&gravity={gravity}&stalk={stalk_mode}&front_plate={front_mode}{}", res.name(), o.set, o.mass, o.seed, o.pith_suffix()),
+            name: format!("ED?resolution={}&set={}&rate={rate}&mass={}&seed={}&gravity={gravity}&stalk={stalk_mode}&front_plate={front_mode}{}{}", res.name(), o.set, o.mass, o.seed, o.pith_suffix(), o.ear_restitution_suffix()),
             description: format!(
                 "Ear detachment: N-5…N-7 stalk ({stalk_mode}: {stalk_count} spheres, {fixed} fixed), shank #1 at {:.2} of IN-6, shank 10 × d {:.1} mm, ear clump {} spheres {:.1} g tilted {:.1}° below horizontal \
                  (CM {:.1} mm from the axis); deck plates, {:.0} mm slot, {front}, +Z at {speed:.4} m/s (600 mm/min × {rate}) from {:.1} mm below the ear, stroke {:.0} mm; \
@@ -399,6 +400,7 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
             gravity: if gravity_on { [0.0, 0.0, -g] } else { [0.0; 3] },
             density_scale: o.mass,
             seed: o.seed,
+            clump_restitution,
             ..Numerics::default()
         },
         capacity: Default::default(),

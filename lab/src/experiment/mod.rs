@@ -15,6 +15,7 @@
 //! | `mass` | 1 | density (mass) scaling factor (inertia only, not weight) |
 //! | `seed` | 0 | seed of packing and bond strengths |
 //! | `pith` | the set's `[model] section_b_pith` | `1`: Section B internodes get a pith core (ours, not the thesis: data/plant.toml `[structure.section_B_pith]`); `0`: hollow as in the thesis |
+//! | `ear_restitution` | the set's `[model] ear_body_restitution` | EC, ED: `body`: the ear rebounds with e as one body however many of its spheres touch (ours, not the thesis: core `ClumpRestitution::Body`); `spheres`: E.6 per sphere contact as in the thesis |
 //! | others | | experiment-specific (e.g. EC `sheet=steel|polyethylene`, `orientation=axial|radial`) |
 //!
 //! Quasi-static accelerations (`rate`, `mass`) are explicit in the name and reported by
@@ -150,6 +151,20 @@ impl Options {
             Some(v) if allowed.contains(&v.as_str()) => Ok(v.clone()),
             Some(v) => Err(LabError::Invalid(format!("option {key} = '{v}' is not one of {}", allowed.join(", ")))),
         }
+    }
+
+    /// The `numerics.clump_restitution` of a run with the ear: the option `ear_restitution`
+    /// (`body` | `spheres`) when given, else the set's `[model] ear_body_restitution`.
+    pub fn ear_restitution(&self, set: &ParameterSet) -> Result<String> {
+        match self.extra.get("ear_restitution") {
+            None => Ok(if set.ear_body_restitution() { "body" } else { "spheres" }.to_string()),
+            Some(_) => self.choice("ear_restitution", &["spheres", "body"]),
+        }
+    }
+
+    /// `&ear_restitution=…` for the scenario name when the option was given, else "".
+    pub fn ear_restitution_suffix(&self) -> String {
+        self.extra.get("ear_restitution").map(|v| format!("&ear_restitution={v}")).unwrap_or_default()
     }
 
     /// Refuse options the experiment does not know.

@@ -108,7 +108,7 @@ impl Common {
     /// Numerics: dt = DT_SAFETY × the stability limit, symplectic Euler, no gravity (5.3:
     /// only the tool loads the specimen), density scale = `mass`.
     pub fn numerics(&self, o: &Options) -> Numerics {
-        Numerics { dt: 0.0, dt_safety: DT_SAFETY, integrator: "symplectic_euler".into(), gravity: [0.0; 3], density_scale: o.mass, skin: 0.0, seed: o.seed }
+        Numerics { dt: 0.0, dt_safety: DT_SAFETY, integrator: "symplectic_euler".into(), gravity: [0.0; 3], density_scale: o.mass, skin: 0.0, seed: o.seed, ..Numerics::default() }
     }
 }
 

@@ -331,6 +331,8 @@ struct ModelRaw {
     #[serde(default)]
     section_b_pith: bool,
     #[serde(default)]
+    ear_body_restitution: bool,
+    #[serde(default)]
     #[allow(dead_code)]
     source: Option<String>,
 }
@@ -553,6 +555,12 @@ impl ParameterSet {
     /// thesis's sets).
     pub fn section_b_pith(&self) -> bool {
         self.file.model.section_b_pith
+    }
+
+    /// Whether the ear's restitution is that of one body (`[model] ear_body_restitution`; off
+    /// in the thesis's sets, whose E.6 damps each of its spheres' contacts on its own).
+    pub fn ear_body_restitution(&self) -> bool {
+        self.file.model.ear_body_restitution
     }
 
     /// The plant this set describes: data/plant.toml, with the Section B pith if the set
