@@ -1496,12 +1496,12 @@ fn inertial(p: &Particle, cs: &[Clump], s: f64, k_n: f64) -> (f64, f64) {
     }
 }
 
-/// The local exponent of the clump `p` belongs to, when clump impacts are damped as one body
-/// (`ClumpRestitution::Body`); None for a lone particle or per-sphere damping.
+/// The local exponent of the free clump `p` belongs to, when clump impacts are damped as one
+/// body (`ClumpRestitution::Body`); None for a lone or held particle or per-sphere damping.
 #[inline]
 fn body_exponent(p: &Particle, cs: &[Clump], mode: ClumpRestitution) -> Option<f64> {
     match (mode, p.motion) {
-        (ClumpRestitution::Body, Motion::ClumpMember) => cs[p.clump as usize].contact_exponent(),
+        (ClumpRestitution::Body, Motion::ClumpMember) if cs[p.clump as usize].motion == Motion::Free => cs[p.clump as usize].contact_exponent(),
         _ => None,
     }
 }

@@ -46,6 +46,11 @@ def run_specs(experiments, internodes, set_name, resolution):
     return specs
 
 
+# Longest runs first (TB ~50-400 s, CB ~200 s, DC and LC ~50-160 s, ED ~80 s, SC ~3-40 s, EC
+# ~1 s at the coarse resolution), so that two workers do not end with one long run alone.
+RUN_ORDER = ("TB", "CB", "DC", "LC", "ED", "SC", "EC")
+
+
 # The lab's default of `set` per resolution (lab/src/experiment/mod.rs, default_set).
 DEFAULT_SET = {"coarse": "calibrated-coarse", "thesis": "calibrated-thesis"}
 SAMPLES = 400
@@ -336,7 +341,8 @@ def main(argv=None):
     t0 = time.time()
     runs, failures = {}, []
     with cf.ProcessPoolExecutor(max_workers=args.jobs) as pool:
-        futs = {pool.submit(run_one, str(path), spec, vtk_dir=args.vtk): (e, p, spec) for e, p, spec in specs}
+        futs = {pool.submit(run_one, str(path), spec, vtk_dir=args.vtk): (e, p, spec)
+                for e, p, spec in sorted(specs, key=lambda s: RUN_ORDER.index(s[0]))}
         for k, fut in enumerate(cf.as_completed(futs), 1):
             e, p, spec = futs[fut]
             try:
