@@ -121,11 +121,6 @@ GROUPS = {"A": ["skin_transversal", "skin_longitudinal", "skin_longitudinal_stif
           "B": ["skin_transversal", "skin_longitudinal", "skin_longitudinal_stiffness", "skin_particles"]}
 PITH = False  # the Section B pith is modelled (--pith); set once by main()
 EAR_BODY = False  # the ear's restitution is one body's (--ear-body-restitution); set once by main()
-
-
-def ear_suffix():
-    """The EC / ED scenario option of EAR_BODY (the reference set's own is per sphere)."""
-    return "&ear_restitution=body" if EAR_BODY else ""
 EXPERIMENTS = ("SC", "LC", "TB", "DC")
 DC_INTERNODES = (1, 10)  # the only measured DC works (4.2.5)
 PERTURBATION = 0.5
@@ -430,6 +425,11 @@ def broyden(sens, p, old, new):
             s = s + (dy - s @ dx) * dx / n2
             out[k] = dict(zip(names, s.tolist()))
     return out
+
+
+def ear_suffix():
+    """The EC / ED scenario option of EAR_BODY (the reference set's own is per sphere)."""
+    return "&ear_restitution=body" if EAR_BODY else ""
 
 
 def fit_ec(fmu_path, jobs, cache):
