@@ -63,9 +63,10 @@
 //! 109 N at 86 mm, in compression). Pure tension could not give the thesis's 457 N anyway:
 //! N/A = S_T at 3.5 kN (40 MPa × π (5.25 mm)²). The thesis's 118.8–125.2 mm is not reached
 //! with our placement of the shank and the ear.
-//! `set=calibrated-coarse` (the default; the shank at 7.2's 200 MPa, S_T 34.7 MPa fitted by
-//! `calibrate --ed-only`) takes the calibrated-thesis path and breaks at 228 mm: 455.8 N
-//! recorded (100 Hz means, below), 562 N every step (the wedge-slip impact at ≈ 66 mm).
+//! `set=calibrated-coarse` (the default; the shank at 7.2's 200 MPa, S_T 34.64 MPa fitted by
+//! `calibrate --ed-only`, the ear damped as one body) takes the calibrated-thesis path and
+//! breaks at 228 mm: 459.6 N recorded (100 Hz means, below; the FMU's run, 454.3 N in one
+//! `advance`, lab test `ear_detachment`), 554 N every step (the wedge-slip impact at ≈ 66 mm).
 //!
 //! **Stalk** (`stalk=`): `rigid` (default) — every stalk sphere Fixed, no stalk bonds, the
 //! IN-5 core left out (unreachable inside the fixed skin); the shank is bonded to fixed skin
