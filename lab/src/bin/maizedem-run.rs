@@ -2,6 +2,10 @@
 //! printing its outputs `--prints` times, and optionally writing VTK files for ParaView.
 //!
 //!     maizedem-run "SC?internode=4" [--prints 20] [--vtk out/vtk/sc] [--frames 20] [--csv out.csv]
+//!                  [--param interaction.stalk_core.IN-4.stalk_core.IN-4.static_friction=0.1] [--list-params]
+//!
+//! `--param NAME=VALUE` (repeatable) overrides a named parameter of the scenario before the
+//! build, as the FMU's parameters do (`--list-params` prints the names and values).
 //!
 //! `--vtk STEM` writes STEM_<k>_particles.vtk and STEM_<k>_bonds.vtk at `--frames` evenly
 //! spaced times (k = 0 is the start).
@@ -19,6 +23,7 @@ fn main() {
     let mut args = std::env::args().skip(1);
     let mut spec = None;
     let (mut prints, mut frames, mut vtk, mut csv) = (20usize, 20usize, None::<String>, None::<String>);
+    let (mut params, mut list_params) = (Vec::<(String, f64)>::new(), false);
     while let Some(a) = args.next() {
         let mut value = |name: &str| args.next().unwrap_or_else(|| fail(format!("{name} needs a value")));
         match a.as_str() {
@@ -26,8 +31,14 @@ fn main() {
             "--frames" => frames = value("--frames").parse().unwrap_or_else(|_| fail("--frames takes a count")),
             "--vtk" => vtk = Some(value("--vtk")),
             "--csv" => csv = Some(value("--csv")),
+            "--param" => {
+                let kv = value("--param");
+                let (k, v) = kv.split_once('=').unwrap_or_else(|| fail(format!("--param takes NAME=VALUE, got '{kv}'")));
+                params.push((k.to_string(), v.parse().unwrap_or_else(|_| fail(format!("--param {k}: '{v}' is not a number")))));
+            }
+            "--list-params" => list_params = true,
             "-h" | "--help" => {
-                println!("usage: maizedem-run SCENARIO [--prints N] [--vtk STEM] [--frames N] [--csv FILE]");
+                println!("usage: maizedem-run SCENARIO [--prints N] [--vtk STEM] [--frames N] [--csv FILE] [--param NAME=VALUE]... [--list-params]");
                 return;
             }
             _ if spec.is_none() => spec = Some(a),
@@ -35,7 +46,16 @@ fn main() {
         }
     }
     let spec = spec.unwrap_or_else(|| fail("give a scenario (built-in name, experiment or .toml path)"));
-    let s = Scenario::load(&spec).unwrap_or_else(|e| fail(e));
+    let mut s = Scenario::load(&spec).unwrap_or_else(|e| fail(e));
+    if list_params {
+        for p in s.parameters() {
+            println!("{} = {:e} {} ({})", p.name, p.value, p.unit, p.description);
+        }
+        return;
+    }
+    for (k, v) in &params {
+        s.set_parameter(k, *v).unwrap_or_else(|e| fail(e));
+    }
     println!("{}: {}", s.name(), s.description());
     let t0 = std::time::Instant::now();
     let mut run = s.build().unwrap_or_else(|e| fail(e));
