@@ -47,14 +47,14 @@ fn main() {
     }
     let spec = spec.unwrap_or_else(|| fail("give a scenario (built-in name, experiment or .toml path)"));
     let mut s = Scenario::load(&spec).unwrap_or_else(|e| fail(e));
+    for (k, v) in &params {
+        s.set_parameter(k, *v).unwrap_or_else(|e| fail(e));
+    }
     if list_params {
         for p in s.parameters() {
             println!("{} = {:e} {} ({})", p.name, p.value, p.unit, p.description);
         }
         return;
-    }
-    for (k, v) in &params {
-        s.set_parameter(k, *v).unwrap_or_else(|e| fail(e));
     }
     println!("{}: {}", s.name(), s.description());
     let t0 = std::time::Instant::now();
