@@ -1,12 +1,18 @@
 """Our TBBM at the thesis's resolution against the thesis's own EDEM results (6.1): the
 reference set (Table 5.4) on the virtual IN-4, SC, TB and DC, through the MaizeLab FMU.
 
-    python -m maizedem.edem_compare [--out out/edem] [--tb-fraction 0.4] [--jobs 1]
+    python -m maizedem.edem_compare [--out out/edem] [--tb-fraction 0.4] [--jobs 1] [--dc-ends free]
 
 Long (the thesis resolution has ~6× the spheres of the default and a ~2× smaller step):
 run it by hand, not in CI. TB runs `--tb-fraction` of its 30 mm stroke by default (12 mm:
 the EDEM peak is near 6 mm); `--tb-fraction 1` adds the ultimate force. Writes report.json
 and report.md with the EDEM range, our value and the distance to the range.
+
+DC runs with `ends=free` by default: EDEM's force "started to decrease gradually until
+reaching zero around 100 mm" with an ultimate force of 36–61 N (6.1.3), which a sample with
+free ends reproduces (67 N mean over 40–80 mm of blade travel at the thesis resolution),
+while with the end layers held (`--dc-ends fixed`, the validation's default after 3.5's
+real test) the blade drags the clamped skin columns at ~0.6 kN over the whole passage.
 """
 
 import argparse
@@ -49,6 +55,19 @@ EDEM_RANGES = {
 }
 
 
+def scenario_specs(only="SC,TB,DC", dc_ends="free"):
+    """(experiment, scenario) of each run: IN-4 at the thesis resolution with the reference set."""
+    if dc_ends not in ("free", "fixed"):
+        raise ValueError(f"dc_ends must be free or fixed, not {dc_ends!r}")
+    extra = {"DC": f"&ends={dc_ends}"}
+    out = []
+    for e in only.split(","):
+        if not any(k[0] == e for k in EDEM_RANGES):
+            raise ValueError(f"no EDEM reference for experiment {e!r} (known: SC, TB, DC)")
+        out.append((e, f"{e}?internode=4&resolution=thesis&set=reference{extra.get(e, '')}"))
+    return out
+
+
 def write(out, rows, runs):
     rows = sorted(rows, key=lambda r: (r["experiment"], r["quantity"]))
     (out / "report.json").write_text(json.dumps({"rows": rows, "runs": runs}, indent=1))
@@ -70,11 +89,13 @@ def main(argv=None):
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--tb-fraction", type=float, default=0.4)
     ap.add_argument("--only", default="SC,TB,DC")
+    ap.add_argument("--dc-ends", choices=("free", "fixed"), default="free",
+                    help="DC's end layers: free (EDEM's falling ultimate force, 6.1.3) or fixed (held, as 3.5's real test)")
     args = ap.parse_args(argv)
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     path = pathlib.Path(args.fmu) if args.fmu else fmu.build()
-    specs = [(e, f"{e}?internode=4&resolution=thesis&set=reference") for e in args.only.split(",")]
+    specs = scenario_specs(args.only, args.dc_ends)
     rows, runs = [], []
     t0 = time.time()
     with cf.ProcessPoolExecutor(max_workers=args.jobs) as pool:

@@ -616,3 +616,16 @@ def test_try_points_are_candidates_with_their_own_factors_and_yield(monkeypatch)
                      ("4:core=0.5", "not fitted")):
         with pytest.raises(SystemExit, match=why):
             calibrate.candidate_points(x, [], [bad], [9, 10])
+
+
+def test_edem_compare_runs_dc_with_free_ends_unless_told():
+    from maizedem import edem_compare
+    specs = dict(edem_compare.scenario_specs())
+    assert specs["SC"] == "SC?internode=4&resolution=thesis&set=reference"
+    assert specs["TB"] == "TB?internode=4&resolution=thesis&set=reference"
+    assert specs["DC"] == "DC?internode=4&resolution=thesis&set=reference&ends=free"
+    assert dict(edem_compare.scenario_specs("DC", "fixed"))["DC"].endswith("&ends=fixed")
+    with pytest.raises(ValueError, match="free or fixed"):
+        edem_compare.scenario_specs("DC", "clamped")
+    with pytest.raises(ValueError, match="no EDEM reference"):
+        edem_compare.scenario_specs("SC,LC")
