@@ -12,7 +12,8 @@ DC runs with `ends=free` by default: EDEM's force "started to decrease gradually
 reaching zero around 100 mm" with an ultimate force of 36–61 N (6.1.3), which a sample with
 free ends reproduces (67 N mean over 40–80 mm of blade travel at the thesis resolution),
 while with the end layers held (`--dc-ends fixed`, the validation's default after 3.5's
-real test) the blade drags the clamped skin columns at ~0.6 kN over the whole passage.
+real test) the blade drags the clamped skin columns over the whole passage (589 N mean over
+40–80 mm at the coarse resolution; docs/thesis-resolution-vs-edem.md).
 """
 
 import argparse

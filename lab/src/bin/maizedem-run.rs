@@ -2,7 +2,7 @@
 //! printing its outputs `--prints` times, and optionally writing VTK files for ParaView.
 //!
 //!     maizedem-run "SC?internode=4" [--prints 20] [--vtk out/vtk/sc] [--frames 20] [--csv out.csv]
-//!                  [--param interaction.stalk_core.IN-4.stalk_core.IN-4.static_friction=0.1] [--list-params]
+//!                  [--param interaction.core.IN-4.core.IN-4.static_friction=0.1] [--list-params]
 //!
 //! `--param NAME=VALUE` (repeatable) overrides a named parameter of the scenario before the
 //! build, as the FMU's parameters do (`--list-params` prints the names and values).
