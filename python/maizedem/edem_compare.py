@@ -56,15 +56,19 @@ EDEM_RANGES = {
 }
 
 
+DC_ENDS = ("free", "fixed")  # DC's `ends` option, free first (the default here)
+
+
 def scenario_specs(only="SC,TB,DC", dc_ends="free"):
     """(experiment, scenario) of each run: IN-4 at the thesis resolution with the reference set."""
-    if dc_ends not in ("free", "fixed"):
+    if dc_ends not in DC_ENDS:
         raise ValueError(f"dc_ends must be free or fixed, not {dc_ends!r}")
     extra = {"DC": f"&ends={dc_ends}"}
+    known = sorted({e for e, _ in EDEM_RANGES})
     out = []
     for e in only.split(","):
-        if not any(k[0] == e for k in EDEM_RANGES):
-            raise ValueError(f"no EDEM reference for experiment {e!r} (known: SC, TB, DC)")
+        if e not in known:
+            raise ValueError(f"no EDEM reference for experiment {e!r} (known: {', '.join(known)})")
         out.append((e, f"{e}?internode=4&resolution=thesis&set=reference{extra.get(e, '')}"))
     return out
 
@@ -90,7 +94,7 @@ def main(argv=None):
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--tb-fraction", type=float, default=0.4)
     ap.add_argument("--only", default="SC,TB,DC")
-    ap.add_argument("--dc-ends", choices=("free", "fixed"), default="free",
+    ap.add_argument("--dc-ends", choices=DC_ENDS, default=DC_ENDS[0],
                     help="DC's end layers: free (EDEM's falling ultimate force, 6.1.3) or fixed (held, as 3.5's real test)")
     args = ap.parse_args(argv)
     out = pathlib.Path(args.out)
