@@ -32,9 +32,16 @@ pub enum Integrator {
 #[inline]
 pub fn rotate(q: &Quat, w: &Vec3, dt: f64) -> Quat {
     let r = quat_from_rotation_vector(&(w * dt));
-    let out = r * q;
-    // Renormalise: keeps |q| = 1 to round-off over millions of steps.
-    normalized(*out.quaternion())
+    let out = *(r * q).quaternion();
+    // Renormalise: keeps |q| = 1 to round-off over millions of steps. The product of two
+    // unit quaternions is unit to round-off, where one Newton step for 1/|q| is exact and
+    // saves a square root and a division per particle and step.
+    let n2 = out.norm_squared();
+    if libm::fabs(n2 - 1.0) < 1e-8 {
+        Quat::new_unchecked(out * (0.5 * (3.0 - n2)))
+    } else {
+        normalized(out)
+    }
 }
 
 /// Kinetic energy contributions of one step.

@@ -34,7 +34,13 @@ const SERIES_HALF_ANGLE2: f64 = 1e-4;
 /// Uses the shorter of the two equivalent rotations (angle in [0, π]).
 #[inline]
 pub fn rotation_vector(q: &Quat) -> Vec3 {
-    let q = q.quaternion();
+    rotation_vector_of(q.quaternion())
+}
+
+/// Rotation vector of the rotation a nonzero quaternion of any length represents: the
+/// angle depends only on |v|/w and the axis on v/|v|, so no normalisation is needed.
+#[inline]
+pub fn rotation_vector_of(q: &Quaternion<f64>) -> Vec3 {
     let (w, v) = if q.w < 0.0 { (-q.w, -q.imag()) } else { (q.w, q.imag()) };
     let s2 = v.norm_squared();
     if s2 < SERIES_T2 * w * w {

@@ -767,7 +767,7 @@ impl<S: Storage> World<S> {
             intact += 1;
             let (ia, ib) = (b.a as usize, b.b as usize);
             let (pa, pb) = (&ps[ia], &ps[ib]);
-            let (def, frame) = kinematics::deformation(b, &pa.position, &pa.orientation, &pb.position, &pb.orientation);
+            let (def, r) = kinematics::deformation(b, &pa.position, &pa.orientation, &pb.position, &pb.orientation);
             let class = &classes[b.class as usize];
             let resp = bond::respond(class, &b.stiffness, &def, &mut b.plastic);
             b.load = resp.load;
@@ -781,7 +781,6 @@ impl<S: Storage> World<S> {
             energy += resp.strain_energy;
             dissipated += resp.plastic_work;
             // Loads on the particles: A gets +F_B (see LocalLoad), B gets −F_B.
-            let r = frame.to_rotation_matrix();
             let f = r * resp.load.force_b;
             let ta = -(r * resp.load.moment_a);
             let tb = -(r * resp.load.moment_b);
