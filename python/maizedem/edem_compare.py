@@ -42,7 +42,11 @@ def extract(exp, run):
         if s0 is not None and s0[-1] >= 0.99 * validate.STROKE_TB_M:
             rows.append(("F_ultimate", "N", feats.get(("F_ultimate", "N"))))
     elif exp == "DC":
-        rows += [("F_peak", "N", float(f.max())), ("work", "J", feats.get(("work", "J")))]
+        # The cut is a train of spikes: the peak of the recorded curve (validate.SAMPLES points)
+        # depends on where they fall (coarse IN-4: 1710 N sampled vs 1854 N every step). EDEM's output
+        # interval is not in the thesis, so both are reported.
+        rows += [("F_peak", "N", float(f.max())), ("F_peak_every_step", "N", float(c["peak_force"][-1])),
+                 ("work", "J", feats.get(("work", "J")))]
     return rows
 
 
@@ -52,6 +56,7 @@ EDEM_RANGES = {
     ("TB", "DoP"): ([EDEM["TB"]["DoP_approx_mm"]] * 2, "6.1.2 ('near 6 mm')"),
     ("TB", "F_ultimate"): (EDEM["TB"]["F_ultimate_range_N"], "6.1.2"),
     ("DC", "F_peak"): (EDEM["DC"]["F_peak_range_N"], "6.1.3"),
+    ("DC", "F_peak_every_step"): (EDEM["DC"]["F_peak_range_N"], "6.1.3"),
     ("DC", "work"): (EDEM["DC"]["work_range_J"], "6.1.3"),
 }
 

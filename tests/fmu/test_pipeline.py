@@ -7,6 +7,7 @@ import pathlib
 import sys
 import tomllib
 
+import numpy as np
 import pytest
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
@@ -616,6 +617,22 @@ def test_try_points_are_candidates_with_their_own_factors_and_yield(monkeypatch)
                      ("4:core=0.5", "not fitted")):
         with pytest.raises(SystemExit, match=why):
             calibrate.candidate_points(x, [], [bad], [9, 10])
+
+
+def test_edem_compare_reports_dc_peak_sampled_and_every_step():
+    """DC's peak from the recorded samples and from the engine's running maximum, each
+    against EDEM's range; the work from `tool_work`."""
+    from maizedem import edem_compare
+    s = np.linspace(0.0, 0.1, 201)
+    f = 1200.0 * np.exp(-((s - 0.02) / 0.005) ** 2)  # sampled peak 1200 N at 20 mm
+    run = {"curves": {"tool_displacement": s, "tool_force": f, "tool_work": np.linspace(0.0, 16.5, 201),
+                      "peak_force": np.maximum.accumulate(f) * 1.1}}  # between samples it reached 1320 N
+    rows = {q: v for q, _, v in edem_compare.extract("DC", run)}
+    assert rows["F_peak"] == pytest.approx(1200.0, rel=1e-12)
+    assert rows["F_peak_every_step"] == pytest.approx(1320.0, rel=1e-12)
+    assert rows["work"] == pytest.approx(16.5, rel=1e-12)
+    for q in rows:
+        assert ("DC", q) in edem_compare.EDEM_RANGES
 
 
 def test_edem_compare_runs_dc_with_free_ends_unless_told():
