@@ -637,12 +637,29 @@ def test_edem_compare_reports_dc_peak_sampled_and_every_step():
 
 def test_edem_compare_runs_dc_with_free_ends_unless_told():
     from maizedem import edem_compare
-    specs = dict(edem_compare.scenario_specs())
+    specs = {e: s for e, _, s in edem_compare.scenario_specs()}
     assert specs["SC"] == "SC?internode=4&resolution=thesis&set=reference"
     assert specs["TB"] == "TB?internode=4&resolution=thesis&set=reference"
     assert specs["DC"] == "DC?internode=4&resolution=thesis&set=reference&ends=free"
-    assert dict(edem_compare.scenario_specs("DC", "fixed"))["DC"].endswith("&ends=fixed")
+    [(_, _, dc_fixed)] = edem_compare.scenario_specs("DC", "fixed")
+    assert dc_fixed.endswith("&ends=fixed")
     with pytest.raises(ValueError, match="free or fixed"):
         edem_compare.scenario_specs("DC", "clamped")
     with pytest.raises(ValueError, match="no EDEM reference"):
         edem_compare.scenario_specs("SC,LC")
+
+
+def test_edem_compare_runs_each_seed_and_reports_the_spread():
+    from maizedem import edem_compare
+    specs = edem_compare.scenario_specs("DC,SC", seeds=(0, 3))
+    assert [(e, k) for e, k, _ in specs] == [("DC", 0), ("DC", 3), ("SC", 0), ("SC", 3)]
+    assert specs[0][2] == "DC?internode=4&resolution=thesis&set=reference&ends=free"  # seed 0 is the default
+    assert specs[1][2] == "DC?internode=4&resolution=thesis&set=reference&ends=free&seed=3"
+    for bad in ((), (1, 1), (-2,)):
+        with pytest.raises(ValueError, match="seeds"):
+            edem_compare.scenario_specs("DC", seeds=bad)
+    rows = [{"experiment": "DC", "quantity": "work", "ours": v} for v in (16.0, 17.5, 15.2)]
+    rows.append({"experiment": "SC", "quantity": "F_kappa_0.75", "ours": 3000.0})
+    assert edem_compare.spread(rows) == {("DC", "work"): (15.2, 17.5, 3), ("SC", "F_kappa_0.75"): (3000.0, 3000.0, 1)}
+    with pytest.raises(SystemExit):
+        edem_compare.main(["--seeds", "0,x", "--fmu", "unused"])
