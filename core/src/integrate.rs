@@ -181,3 +181,29 @@ pub fn geometry(bodies: &mut [GeometryBody], dt: f64) {
         b.orientation = rotate(&b.orientation, &b.angular_velocity, dt);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A million turns keep |q| = 1 to a few ulp (the Newton renormalisation), the turns add
+    /// up to the rotation about a fixed axis, and a quaternion off unit length (the fallback
+    /// branch) comes back unit.
+    #[test]
+    fn rotate_keeps_unit_length_and_composes() {
+        let axis = Vec3::new(0.2, -0.7, 0.4).normalize();
+        let (w, dt, n) = (axis * 3.0, 1e-6, 1_000_000);
+        let mut q = Quat::identity();
+        let mut worst = 0.0f64;
+        for _ in 0..n {
+            q = rotate(&q, &w, dt);
+            worst = worst.max(libm::fabs(q.quaternion().norm() - 1.0));
+        }
+        assert!(worst <= 4.0 * f64::EPSILON, "|q| drifted by {worst:e}");
+        let want = quat_from_rotation_vector(&(w * (dt * n as f64)));
+        assert!(q.angle_to(&want) < 1e-9, "{q:?} vs {want:?}");
+        let off = Quat::new_unchecked(nalgebra::Quaternion::new(1.1, 0.2, 0.0, 0.0));
+        let back = rotate(&off, &w, dt);
+        assert!(libm::fabs(back.quaternion().norm() - 1.0) <= 2.0 * f64::EPSILON);
+    }
+}
