@@ -6,7 +6,8 @@ reference set (Table 5.4) on the virtual IN-4, SC, TB and DC, through the MaizeL
 Long (the thesis resolution has ~6× the spheres of the default and a ~2× smaller step):
 run it by hand, not in CI. TB runs `--tb-fraction` of its 30 mm stroke by default (12 mm:
 the EDEM peak is near 6 mm); `--tb-fraction 1` adds the ultimate force. Writes report.json
-and report.md with the EDEM range, our value and the distance to the range.
+and report.md with the EDEM range, our value and the distance to the range for each seed
+(`--seeds`), and our spread over the seeds.
 
 DC runs with `ends=free` by default: EDEM's force "started to decrease gradually until
 reaching zero around 100 mm" with an ultimate force of 36–61 N (6.1.3), which a sample with
@@ -43,8 +44,9 @@ def extract(exp, run):
             rows.append(("F_ultimate", "N", feats.get(("F_ultimate", "N"))))
     elif exp == "DC":
         # The cut is a train of spikes: the peak of the recorded curve (validate.SAMPLES points)
-        # depends on where they fall (coarse IN-4: 1710 N sampled vs 1854 N every step). EDEM's output
-        # interval is not in the thesis, so both are reported.
+        # depends on where they fall (coarse IN-4 from maizedem-run: 1710 N at 200 samples,
+        # 1842 N at 2000, 1854 N every step). EDEM's output interval is not in the thesis, so
+        # both are reported.
         rows += [("F_peak", "N", float(f.max())), ("F_peak_every_step", "N", float(c["peak_force"][-1])),
                  ("work", "J", feats.get(("work", "J")))]
     return rows

@@ -132,7 +132,8 @@ mod tests {
         }
     }
 
-    /// Random bonds at random poses, deformed by up to ~0.6 rad per end and 30 % in length:
+    /// Random bonds at random poses, each end turned by up to ~0.6 rad and B moved by up to
+    /// ~0.6 rest lengths:
     /// the unnormalised kernel equals the unit-quaternion definition to round-off.
     #[test]
     fn unnormalised_kernel_matches_unit_quaternion_definition() {
