@@ -48,6 +48,13 @@ pub const DEFAULT_RATE_SECTION_B: f64 = 25.0;
 /// fit), and κ is counted from the preload.
 const LC_END_MARGIN: f64 = 0.15;
 
+/// Fraction of the stability limit used for LC's time step (see SC's `DT_SAFETY`). Not 0.7
+/// as for SC and TB: calibrated-coarse, seed 0, F_max (F at κ = 0.75) at 0.3 / 0.5 / 0.7
+/// (seed 1 at 0.5; 2026-12-15) was IN-1 811.5 / 817.4 / 810.1 N (730.8), IN-3 396.4 / 402.0
+/// / 399.8 (434.9), IN-4 340.3 / 341.1 / 341.4 (352.8), but IN-6 197.6 / 202.8 / 185.7
+/// (177.7) and IN-8 213.3 / 209.8 / 196.5 (185.2): 0.7 falls 6–8 % where 0.3 and 0.5 agree.
+pub const DT_SAFETY: f64 = 0.5;
+
 /// Build the LC scenario.
 pub fn build(o: &Options) -> Result<ScenarioFile> {
     o.only(&["edge"])?;
@@ -102,7 +109,7 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
         tool_axis: Some([0.0, 0.0, -1.0]),
     };
     let mut f = seg.scenario_file(meta);
-    f.numerics = c.numerics(o);
+    f.numerics = c.numerics(o, DT_SAFETY);
     f.geometry = vec![
         body("bottom_plate", &steel, [x_mid, 0.0, z_lo], [0.0; 3], vec![ShapeDef::Plane { point: [0.0; 3], normal: [0.0, 0.0, 1.0] }]),
         body("plunger", &steel, [x_mid, 0.0, z_edge], [0.0, 0.0, -c.speed], shapes),

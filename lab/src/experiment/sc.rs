@@ -30,18 +30,18 @@ use crate::scenario::{GeometryDef, Meta, Numerics, OutputDef, ScenarioFile, Shap
 /// 35.58 / 39.92 / 41.45 J at rate 100 / 200 / 400 / 800 / 1600 (halving 400 moved it
 /// 0.2 %), but the calibrated-coarse set is softer (slower waves): there halving 400 moved
 /// it 5.06 % (5.727 vs 5.451 J), hence 200 (lab/tests/quasi_static.rs checks 200 against
-/// 100). A run takes ~35000 steps (~15 s on one core).
+/// 100). A run takes ~25000 steps at `DT_SAFETY` 0.7 (~10 s on one core).
 pub const DEFAULT_RATE: f64 = 200.0;
 
-/// Fraction of the stability limit used for the time step of SC, LC and TB. The
+/// Fraction of the stability limit used for SC's time step (TB and LC have their own). The
 /// thesis's 0.1 (5.3.1) is a factor on a single-spring estimate √(m_min/k_max); our limit
 /// is already the network's 2/ω_max (or Rayleigh's), so less margin is needed. Measured
-/// (SC, coarse IN-4, rate 200): work to κ = 0.75 of 35.55 / 35.64 / 32.63 J at 0.3 / 0.5
-/// / 0.9 — 0.5 is converged, 0.9 is not. At 0.7 with calibrated-coarse (2026-12-14, vs 0.5):
-/// SC IN-4 F(κ = 0.75) −0.7 %, work +1.2 %; LC IN-4 F_max +1.3 %; TB IN-1 work −2.9 %; SC
-/// IN-8 work +4.7 % (Section B's seed-to-seed spread is ±4–8 %), at 0.65–0.75× the wall time:
-/// a candidate for a faster main job once a full report has been re-validated at it.
-pub(super) const DT_SAFETY: f64 = 0.5;
+/// (coarse IN-4, reference set, rate 200): work to κ = 0.75 of 35.55 / 35.64 / 32.63 J at
+/// 0.3 / 0.5 / 0.9, so 0.9 is not converged. With calibrated-coarse, seed 0, at 0.3 / 0.5 /
+/// 0.7 (seed 1 at 0.5 for the spread; 2026-12-15): F(κ = 0.75) 2401 / 2391 / 2346 N
+/// (2178), work 5.566 / 5.559 / 5.573 J (5.242): 0.7 moves them less than another seed
+/// does, at 0.8× the wall time (docs/calibration.md item 18).
+pub const DT_SAFETY: f64 = 0.7;
 
 /// Gap (m) between the tool and the sample at the start.
 pub(super) const START_GAP: f64 = 0.2e-3;
@@ -105,10 +105,10 @@ impl Common {
         )
     }
 
-    /// Numerics: dt = DT_SAFETY × the stability limit, symplectic Euler, no gravity (5.3:
+    /// Numerics: dt = `dt_safety` × the stability limit, symplectic Euler, no gravity (5.3:
     /// only the tool loads the specimen), density scale = `mass`.
-    pub fn numerics(&self, o: &Options) -> Numerics {
-        Numerics { dt: 0.0, dt_safety: DT_SAFETY, integrator: "symplectic_euler".into(), gravity: [0.0; 3], density_scale: o.mass, skin: 0.0, seed: o.seed, ..Numerics::default() }
+    pub fn numerics(&self, o: &Options, dt_safety: f64) -> Numerics {
+        Numerics { dt: 0.0, dt_safety, integrator: "symplectic_euler".into(), gravity: [0.0; 3], density_scale: o.mass, skin: 0.0, seed: o.seed, ..Numerics::default() }
     }
 }
 
@@ -191,7 +191,7 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
         tool_axis: Some([0.0, 0.0, -1.0]),
     };
     let mut f = seg.scenario_file(meta);
-    f.numerics = c.numerics(o);
+    f.numerics = c.numerics(o, DT_SAFETY);
     f.geometry = vec![
         body("bottom_plate", &steel, [x_mid, 0.0, z_lo], [0.0; 3], vec![ShapeDef::Plane { point: [0.0; 3], normal: [0.0, 0.0, 1.0] }]),
         body("top_plate", &steel, [x_mid, 0.0, z_hi + START_GAP], [0.0, 0.0, -c.speed], vec![ShapeDef::Plane { point: [0.0; 3], normal: [0.0, 0.0, -1.0] }]),

@@ -36,6 +36,15 @@ const TB_END_MARGIN: f64 = 0.15;
 /// restitution 0.9 instead of 0.05 leaves the peak at rate 800 unchanged.
 pub const DEFAULT_RATE: f64 = 100.0;
 
+/// Fraction of the stability limit used for TB's time step (see SC's `DT_SAFETY`).
+/// Calibrated-coarse, seed 0, at 0.3 / 0.5 / 0.7 (seed 1 at 0.5; 2026-12-15): IN-4 F_max
+/// 123.74 / 123.70 / 123.65 N (119.71), DoP 6.77 mm at each (6.59); IN-1 F_max 363.0 /
+/// 365.6 / 364.4 N (387.1). The post-peak branch scatters with any change: IN-4
+/// F_ultimate 79.3 / 84.0 / 96.0 N for seed 0, 90.3 / 87.5 / 91.7 N for seed 1. 0.7 takes
+/// 0.73× the wall time of 0.5; TB is half the main job's run time (docs/calibration.md
+/// item 18).
+pub const DT_SAFETY: f64 = 0.7;
+
 /// Build the TB scenario.
 pub fn build(o: &Options) -> Result<ScenarioFile> {
     o.only(&[])?;
@@ -80,7 +89,7 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
         tool_axis: Some([0.0, 0.0, -1.0]),
     };
     let mut f = seg.scenario_file(meta);
-    f.numerics = c.numerics(o);
+    f.numerics = c.numerics(o, DT_SAFETY);
     f.geometry = vec![
         body("supports", &steel, [x_mid, 0.0, z_sup], [0.0; 3], vec![support(-0.5 * span), support(0.5 * span)]),
         body(
