@@ -4,7 +4,7 @@ compared with the thesis's measurements (data/measurements.toml).
 
     python -m maizedem.validate [--out out/validation] [--set calibrated-coarse] [--jobs 2]
                                 [--resolution coarse] [--only SC,TB] [--internodes 1,4,10]
-                                [--vtk out/vtk]
+                                [--vtk out/vtk] [--seed 0]
 
 Writes report.json ({metrics: [{experiment, internode, quantity, unit, measured, simulated,
 rel_error, source}], summary: {n, within_15pct, within_30pct}}), report.md and PNG plots.
@@ -29,9 +29,14 @@ PRELOAD = {"SC": 2.0, "LC": 5.0, "TB": 2.0, "CB": 2.0}
 STROKE_TB_M = 0.030
 
 
-def run_specs(experiments, internodes, set_name, resolution):
+def run_specs(experiments, internodes, set_name, resolution, seed=0):
+    """(experiment, internode, scenario) of every run. `seed` (packing and bond strengths;
+    0, the default, is not written) goes into every scenario, so a report can be repeated
+    over seeds to see how much of its score is the one realisation the set was fitted on."""
+    if not isinstance(seed, int) or seed < 0:
+        raise ValueError(f"seed must be a non-negative integer, not {seed!r}")
     specs = []
-    base = f"set={set_name}&resolution={resolution}"
+    base = f"set={set_name}&resolution={resolution}" + (f"&seed={seed}" if seed else "")
     for e in ("SC", "LC", "TB", "DC"):
         if e in experiments:
             specs += [(e, p, f"{e}?internode={p}&{base}") for p in internodes]
@@ -42,7 +47,7 @@ def run_specs(experiments, internodes, set_name, resolution):
     if "EC" in experiments:
         for sheet in ("steel", "polyethylene"):
             for orient in ("axial", "radial"):
-                specs.append(("EC", 0, f"EC?sheet={sheet}&orientation={orient}&set={set_name}"))
+                specs.append(("EC", 0, f"EC?sheet={sheet}&orientation={orient}&set={set_name}" + (f"&seed={seed}" if seed else "")))
     return specs
 
 
@@ -328,6 +333,8 @@ def main(argv=None):
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--only", default="SC,LC,TB,CB,DC,ED,EC")
     ap.add_argument("--internodes", default="1,2,3,4,5,6,7,8,9,10")
+    ap.add_argument("--seed", type=int, default=0, help="seed of the core packing and the drawn bond strengths in every run "
+                    "(0, the default, is the realisation the calibrated set was fitted on)")
     ap.add_argument("--vtk", default=None, metavar="DIR", help=f"also write {VTK_FRAMES + 1} VTK frames of every run into DIR (ParaView)")
     args = ap.parse_args(argv)
     args.set = args.set or DEFAULT_SET[args.resolution]
@@ -336,7 +343,10 @@ def main(argv=None):
     path = pathlib.Path(args.fmu) if args.fmu else fmu.build()
     experiments = args.only.split(",")
     internodes = [int(x) for x in args.internodes.split(",")]
-    specs = run_specs(experiments, internodes, args.set, args.resolution)
+    try:
+        specs = run_specs(experiments, internodes, args.set, args.resolution, args.seed)
+    except ValueError as err:
+        ap.error(str(err))
     print(f"FMU {path}; {len(specs)} runs on {args.jobs} workers", flush=True)
     t0 = time.time()
     runs, failures = {}, []
@@ -367,7 +377,7 @@ def main(argv=None):
     by_group = summary_by_group(metrics)
     shape = curve_shape(metrics)
     effects = model_effects(args.set)
-    report = {"options": {"set": args.set, "resolution": args.resolution, "fmu": str(path)},
+    report = {"options": {"set": args.set, "resolution": args.resolution, "seed": args.seed, "fmu": str(path)},
               "model_effects": effects, "metrics": metrics, "summary": summary, "summary_by_group": by_group, "curve_shape": shape, "failures": failures,
               "runs": [{"spec": r["spec"], "seconds": round(r["seconds"], 1), "dt": r["dt"], "duration": r["duration"]}
                        for r in runs.values()],
@@ -375,7 +385,8 @@ def main(argv=None):
     (out / "report.json").write_text(json.dumps(report, indent=1))
     runs_by_key = {(k[0], k[1] if k[0] != "EC" else 0): v for k, v in runs.items()}
     plots(out, {k: v for k, v in runs_by_key.items() if k[0] != "EC"}, table, metrics)
-    lines = [f"# Virtual laboratory vs measurements ({args.resolution} resolution, parameter set `{args.set}`)", "",
+    seed_txt = f", seed {args.seed}" if args.seed else ""
+    lines = [f"# Virtual laboratory vs measurements ({args.resolution} resolution, parameter set `{args.set}`{seed_txt})", "",
              f"{n} metrics: {summary['within_15pct']} within 15 %, {summary['within_30pct']} within 30 % "
              f"(the thesis's acceptance criterion); wall time {report['wall_seconds']} s.", "",
              "Effects beyond the thesis's model in this set: " + (", ".join(effects) if effects else "none") + ".", "",
