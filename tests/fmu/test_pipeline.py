@@ -13,7 +13,7 @@ import pytest
 REPO = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO / "python"))
 
-from maizedem import calibrate, validate  # noqa: E402
+from maizedem import calibrate, seed_spread, validate  # noqa: E402
 
 
 def test_validation_report_and_vtk_frames(fmu_path, tmp_path):
@@ -62,6 +62,34 @@ def test_early_stop_keeps_the_features_of_the_whole_run(fmu_path):
     assert set(f_whole) == {("F_kappa_0.75", "N"), ("work", "J")}
     assert f_stopped == f_whole
     assert validate.feature_end_m("DC?internode=6") is None  # DC's work is the whole run's
+
+def test_seed_spread_counts_what_holds_at_every_seed(tmp_path):
+    def report(seed, errs):
+        ms = [{"experiment": e, "internode": p, "quantity": q, "measured": 10.0, "simulated": 10.0 * (1 + x), "rel_error": x}
+              for (e, p, q), x in errs.items()]
+        d = tmp_path / f"s{seed}"
+        d.mkdir()
+        (d / "report.json").write_text(json.dumps({"options": {"seed": seed}, "metrics": ms}))
+        return d
+    a, b, c, d = ("SC", 4, "work"), ("TB", 9, "DoP"), ("LC", 8, "F_max"), ("CB", 0, "F_max")
+    r0 = report(0, {a: 0.10, b: 0.27, c: 0.40, d: 70.0})
+    r1 = report(1, {a: -0.12, b: 0.31, c: 0.16, d: 60.0})
+    res = seed_spread.spread([seed_spread.load(r0), seed_spread.load(r1)])
+    assert [(s["seed"], s["within_15pct"], s["within_30pct"]) for s in res["scores"]] == [(0, 1, 2), (1, 1, 2)]
+    assert res["common"] == 4
+    assert res["every"] == {0.15: 1, 0.30: 1}  # only a holds at both seeds
+    assert res["some"] == {0.15: 1, 0.30: 3}
+    crossing = {c["metric"]: c["bands"] for c in res["crossing"]}
+    assert crossing == {b: [0.30], c: [0.30]}
+    # the mean of the simulated values over the seeds against the measured value
+    assert res["mean_errors"][c] == pytest.approx(0.28) and res["mean_errors"][a] == pytest.approx(-0.01)
+    assert res["mean"] == {"n": 4, "within_15pct": 1, "within_30pct": 3}
+    md = seed_spread.markdown(res)
+    assert "| TB | 9 | DoP | +27.0 % / +31.0 % | +29.0 % | 30 % |" in md
+    out = tmp_path / "spread.md"
+    assert seed_spread.main([str(r0), str(r1 / "report.json"), "--out", str(out)]) == 0
+    assert out.read_text() == md
+
 
 # A log-linear "model" with known factors and sensitivities, for the fit step. Columns:
 # skin_transversal, skin_longitudinal, skin_longitudinal_stiffness, core, skin_particles,
