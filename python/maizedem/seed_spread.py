@@ -7,9 +7,9 @@ The calibrated set was fitted on seed 0's runs (the packing of the core and the 
 strengths), and its stored point was picked among realised iterates by their score, so seed 0's
 score carries that choice; another seed is an independent sample of the same model. Prints (and
 with --out writes) the score of each report, the metrics within 30 % at every seed, the score
-of the features averaged over the seeds (the measured values are means over samples too: 10
-stalks per internode, 3.5), and each metric that crosses the 15 % or 30 % line between seeds
-with its errors. Post-processing only.
+of the features averaged over the seeds (the measured values are means over samples too, 10
+stalks per internode in SC, LC, TB and DC, 3.5, or fits through them), and each metric that
+crosses the 15 % or 30 % line between seeds with its errors. Post-processing only.
 """
 
 import argparse

@@ -390,6 +390,10 @@ def main(argv=None):
              f"{n} metrics: {summary['within_15pct']} within 15 %, {summary['within_30pct']} within 30 % "
              f"(the thesis's acceptance criterion); wall time {report['wall_seconds']} s.", "",
              "Effects beyond the thesis's model in this set: " + (", ".join(effects) if effects else "none") + ".", "",
+             f"Seed {args.seed} of the core packing and the bond strengths"
+             + (" (the realisation the set was fitted on)" if args.seed == 0 and args.set.startswith("calibrated-coarse") else "")
+             + ": one sample of a stochastic model, where each measured value is a mean over 10–20 samples or a fit through them (3.5); "
+             "`--seed K` runs another, `python -m maizedem.seed_spread DIR...` compares them (docs/calibration.md).", "",
              "| group | n | within 15 % | within 30 % |", "|---|---|---|---|"]
     lines += [f"| {g} | {v['n']} | {v['within_15pct']} | {v['within_30pct']} |" for g, v in by_group.items()]
     lines += ["", "| experiment | internode | quantity | measured | simulated | rel. error | source |", "|---|---|---|---|---|---|---|"]
