@@ -338,15 +338,15 @@ def main(argv=None):
     ap.add_argument("--vtk", default=None, metavar="DIR", help=f"also write {VTK_FRAMES + 1} VTK frames of every run into DIR (ParaView)")
     args = ap.parse_args(argv)
     args.set = args.set or DEFAULT_SET[args.resolution]
-    out = pathlib.Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    path = pathlib.Path(args.fmu) if args.fmu else fmu.build()
     experiments = args.only.split(",")
     internodes = [int(x) for x in args.internodes.split(",")]
     try:
         specs = run_specs(experiments, internodes, args.set, args.resolution, args.seed)
     except ValueError as err:
         ap.error(str(err))
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    path = pathlib.Path(args.fmu) if args.fmu else fmu.build()
     print(f"FMU {path}; {len(specs)} runs on {args.jobs} workers", flush=True)
     t0 = time.time()
     runs, failures = {}, []
