@@ -63,6 +63,25 @@ def test_early_stop_keeps_the_features_of_the_whole_run(fmu_path):
     assert f_stopped == f_whole
     assert validate.feature_end_m("DC?internode=6") is None  # DC's work is the whole run's
 
+
+def test_seed_reaches_every_run_and_changes_the_realisation(fmu_path):
+    specs = validate.run_specs(["SC", "LC", "TB", "DC", "CB", "ED", "EC"], [4, 8], "calibrated-coarse", "coarse", seed=2)
+    assert len(specs) == 4 * 2 + 2 + 4
+    assert all(s.endswith("&seed=2") for _, _, s in specs)
+    assert not any("seed" in s for _, _, s in validate.run_specs(["SC", "EC"], [4], "calibrated-coarse", "coarse"))
+    with pytest.raises(ValueError):
+        validate.run_specs(["SC"], [4], "calibrated-coarse", "coarse", seed=-1)
+    # SC IN-6 (the pith's packing and the drawn bond strengths): another seed is another
+    # sample of the same model, so the features move, but by about the seed spread that
+    # docs/calibration.md records (SC IN-4 F 2346 vs 2178 N, 7 %), not by a factor
+    spec = "SC?internode=6&set=calibrated-coarse&resolution=coarse"
+    f0 = validate.features("SC", 6, validate.run_one(str(fmu_path), spec))
+    f1 = validate.features("SC", 6, validate.run_one(str(fmu_path), spec + "&seed=1"))
+    for key in (("F_kappa_0.75", "N"), ("work", "J")):
+        assert f1[key] != f0[key], key
+        assert abs(f1[key] / f0[key] - 1.0) < 0.25, (key, f0[key], f1[key])
+
+
 def test_seed_spread_counts_what_holds_at_every_seed(tmp_path):
     def report(seed, errs):
         ms = [{"experiment": e, "internode": p, "quantity": q, "measured": 10.0, "simulated": 10.0 * (1 + x), "rel_error": x}
@@ -94,24 +113,6 @@ def test_seed_spread_counts_what_holds_at_every_seed(tmp_path):
 # A log-linear "model" with known factors and sensitivities, for the fit step. Columns:
 # skin_transversal, skin_longitudinal, skin_longitudinal_stiffness, core, skin_particles,
 # skin_geometry_contact (its bounds are 0.5-400; the common ones 0.02-5), core_particles.
-
-
-def test_seed_reaches_every_run_and_changes_the_realisation(fmu_path):
-    specs = validate.run_specs(["SC", "LC", "TB", "DC", "CB", "ED", "EC"], [4, 8], "calibrated-coarse", "coarse", seed=2)
-    assert len(specs) == 4 * 2 + 2 + 4
-    assert all(s.endswith("&seed=2") for _, _, s in specs)
-    assert not any("seed" in s for _, _, s in validate.run_specs(["SC", "EC"], [4], "calibrated-coarse", "coarse"))
-    with pytest.raises(ValueError):
-        validate.run_specs(["SC"], [4], "calibrated-coarse", "coarse", seed=-1)
-    # SC IN-6 (the pith's packing and the drawn bond strengths): another seed is another
-    # sample of the same model, so the features move, but by about the seed spread that
-    # docs/calibration.md records (SC IN-4 F 2346 vs 2178 N, 7 %), not by a factor
-    spec = "SC?internode=6&set=calibrated-coarse&resolution=coarse"
-    f0 = validate.features("SC", 6, validate.run_one(str(fmu_path), spec))
-    f1 = validate.features("SC", 6, validate.run_one(str(fmu_path), spec + "&seed=1"))
-    for key in (("F_kappa_0.75", "N"), ("work", "J")):
-        assert f1[key] != f0[key], key
-        assert abs(f1[key] / f0[key] - 1.0) < 0.25, (key, f0[key], f1[key])
 KNOWN_TRUTH = [math.log(0.2), math.log(0.6), math.log(1.8), math.log(1.5), math.log(0.4), math.log(3.0), math.log(0.5)]
 KNOWN_S = {("SC", "F", "N"): [0.6, 0.05, 0.0, 0.2, 0.15, 0.4, 0.5], ("SC", "W", "J"): [0.5, 0.1, 0.05, 0.3, 0.1, 0.1, 0.1],
            ("LC", "F", "N"): [0.4, 0.1, 0.0, 0.1, 0.4, 0.4, 0.05], ("TB", "F", "N"): [0.1, 0.8, 0.1, 0.05, 0.05, 0.05, 0.0],
