@@ -36,7 +36,8 @@ def run_specs(experiments, internodes, set_name, resolution, seed=0):
     if not isinstance(seed, int) or seed < 0:
         raise ValueError(f"seed must be a non-negative integer, not {seed!r}")
     specs = []
-    base = f"set={set_name}&resolution={resolution}" + (f"&seed={seed}" if seed else "")
+    seed_q = f"&seed={seed}" if seed else ""
+    base = f"set={set_name}&resolution={resolution}{seed_q}"
     for e in ("SC", "LC", "TB", "DC"):
         if e in experiments:
             specs += [(e, p, f"{e}?internode={p}&{base}") for p in internodes]
@@ -47,7 +48,7 @@ def run_specs(experiments, internodes, set_name, resolution, seed=0):
     if "EC" in experiments:
         for sheet in ("steel", "polyethylene"):
             for orient in ("axial", "radial"):
-                specs.append(("EC", 0, f"EC?sheet={sheet}&orientation={orient}&set={set_name}" + (f"&seed={seed}" if seed else "")))
+                specs.append(("EC", 0, f"EC?sheet={sheet}&orientation={orient}&set={set_name}{seed_q}"))
     return specs
 
 
