@@ -122,6 +122,11 @@ GROUPS = {"A": ["skin_transversal", "skin_longitudinal", "skin_longitudinal_stif
 PITH = False  # the Section B pith is modelled (--pith); set once by main()
 EAR_BODY = False  # the ear's restitution is one body's (--ear-body-restitution); set once by main()
 EXPERIMENTS = ("SC", "LC", "TB", "DC")
+# The seeds every realised point runs at (`--seeds`): its features are their mean, the model
+# figure comparable with a measured mean over 10 stalks (docs/calibration.md, "The score at
+# other seeds"). The sensitivities run at the first seed only: each is a ratio of two runs at
+# one seed. Set once by main().
+SEEDS = (0,)
 DC_INTERNODES = (1, 10)  # the only measured DC works (4.2.5)
 PERTURBATION = 0.5
 BOUNDS = (math.log(0.02), math.log(5.0))
@@ -220,8 +225,9 @@ def override_text(d):
     return ";".join(f"{k}={v:.9g}" for k, v in sorted(d.items()))
 
 
-def spec(e, p, resolution):
-    return f"{e}?internode={p}&set=reference&resolution={resolution}" + ("&pith=1" if PITH else "")
+def spec(e, p, resolution, seed=0):
+    return (f"{e}?internode={p}&set=reference&resolution={resolution}" + ("&pith=1" if PITH else "")
+            + (f"&seed={seed}" if seed else ""))
 
 
 class Cache:
@@ -292,17 +298,28 @@ def values(cache, s, o):
     return out
 
 
-def point_runs(p, factors, resolution, dc_everywhere=False, yield_strain=None, hardening=None):
-    """The runs of one fitted point: SC, LC, TB; DC where it is measured (or always)."""
+def point_runs(p, factors, resolution, dc_everywhere=False, yield_strain=None, hardening=None, seeds=None):
+    """The runs of one fitted point: SC, LC, TB; DC where it is measured (or always); each at
+    every seed of `seeds` (default SEEDS)."""
     o = override_text(entries(p, factors, yield_strain, hardening))
     exps = [e for e in EXPERIMENTS if e != "DC" or dc_everywhere or p in DC_INTERNODES]
-    return [(spec(e, p, resolution), o) for e in exps]
+    return [(spec(e, p, resolution, k), o) for k in (SEEDS if seeds is None else seeds) for e in exps]
 
 
 def collect(cache, runs):
-    out = {}
+    """{(experiment, quantity, unit): simulated} of cached runs; a feature of runs at several
+    seeds is their mean, NaN unless every seed's run has it (a run that ended early must not
+    pass for a mean of the others)."""
+    per_key, n_runs = {}, {}
     for s, o in runs:
-        out.update(values(cache, s, o))
+        e = experiment_of(s)
+        n_runs[e] = n_runs.get(e, 0) + 1
+        for key, v in values(cache, s, o).items():
+            per_key.setdefault(key, []).append(v)
+    out = {}
+    for key, vs in per_key.items():
+        ok = len(vs) == n_runs[key[0]] and all(v is not None and math.isfinite(v) for v in vs)
+        out[key] = sum(vs) / len(vs) if ok else (vs[0] if n_runs[key[0]] == 1 else float("nan"))
     return out
 
 
@@ -326,7 +343,7 @@ def sensitivity_runs(centers, resolution):
     """The runs behind the sensitivities: at each section's internode, its centre point
     (`centers[section]`, {group: k}; {} = the reference set) and one run per group."""
     return [r for sec, c in centers.items() for f in [c] + [perturbed(c, g) for g in groups(sec)]
-            for r in point_runs(SENSITIVITY_INTERNODE[sec], f, resolution, True)]
+            for r in point_runs(SENSITIVITY_INTERNODE[sec], f, resolution, True, seeds=SEEDS[:1])]
 
 
 def sensitivities(cache, resolution, centers):
@@ -334,10 +351,10 @@ def sensitivities(cache, resolution, centers):
     sens = {}
     for sec in centers:
         p = SENSITIVITY_INTERNODE[sec]
-        base = collect(cache, point_runs(p, centers[sec], resolution, True))
+        base = collect(cache, point_runs(p, centers[sec], resolution, True, seeds=SEEDS[:1]))
         sens[sec] = {}
         for g in groups(sec):
-            pert = collect(cache, point_runs(p, perturbed(centers[sec], g), resolution, True))
+            pert = collect(cache, point_runs(p, perturbed(centers[sec], g), resolution, True, seeds=SEEDS[:1]))
             for key, v0 in base.items():
                 v1 = pert.get(key, float("nan"))
                 if v0 > 0 and v1 > 0:
@@ -393,20 +410,26 @@ def fit_internode(p, point, x_point, sens, step=2.0):
     a step moves each ln k by at most `step` (a trust region: the model is only locally
     log-linear)."""
     names = groups(section(p))
-    keys = [k for k, (sim, meas) in point.items() if sim > 0 and meas > 0 and len(sens.get(k, {})) == len(names)]
-    if not keys:
+    # A group no sensitivity row has (a start set's tables from before the group existed,
+    # `--start-sensitivities`) stays where it is: with no metric to fix it, only the pull
+    # would move it, back to the reference.
+    free = [j for j, g in enumerate(names) if any(g in row for row in sens.values())]
+    keys = [k for k, (sim, meas) in point.items() if sim > 0 and meas > 0 and all(names[j] in sens.get(k, {}) for j in free)]
+    if not keys or not free:
         return list(x_point)
-    S = np.array([[sens[k][g] for g in names] for k in keys])
+    S = np.array([[sens[k][names[j]] for j in free] for k in keys])
     y0 = np.array([math.log(point[k][0]) for k in keys])
     ym = np.array([math.log(point[k][1]) for k in keys])
-    x0 = np.array(x_point)
+    x_all = np.array(x_point, dtype=float)
+    x0 = x_all[free]
 
     def resid(x):
         return np.concatenate([y0 + S @ (x - x0) - ym, PULL * x])
 
-    lo = np.maximum([GROUP_BOUNDS.get(g, BOUNDS)[0] for g in names], x0 - step)
-    hi = np.minimum([GROUP_BOUNDS.get(g, BOUNDS)[1] for g in names], x0 + step)
-    return least_squares(resid, np.clip(x0, lo + 1e-9, hi - 1e-9), bounds=(lo, hi), loss=LOSS, f_scale=LOSS_SCALE).x.tolist()
+    lo = np.maximum([GROUP_BOUNDS.get(names[j], BOUNDS)[0] for j in free], x0 - step)
+    hi = np.minimum([GROUP_BOUNDS.get(names[j], BOUNDS)[1] for j in free], x0 + step)
+    x_all[free] = least_squares(resid, np.clip(x0, lo + 1e-9, hi - 1e-9), bounds=(lo, hi), loss=LOSS, f_scale=LOSS_SCALE).x
+    return x_all.tolist()
 
 
 def broyden(sens, p, old, new):
@@ -703,7 +726,12 @@ def start_sensitivities(path):
     a fit of some sections keeps the others' tables in the set it writes."""
     with open(path, "rb") as f:
         t = tomllib.load(f)
-    return {sec: {(*key.split(".", 1), None): {g: v for g, v in row.items() if g != "sum"} for key, row in table.items()}
+    unit = {(e, q): u for e, q, u in measured.metrics_table()}  # the file names a row without its unit
+
+    def key(name):
+        e, q = name.split(".", 1)
+        return (e, q, unit.get((e, q)))
+    return {sec: {key(name): {g: v for g, v in row.items() if g != "sum"} for name, row in table.items()}
             for sec, table in t.get("fit", {}).get("sensitivity", {}).items()}
 
 
@@ -781,7 +809,11 @@ def plastic_line(p, e_b):
 def with_yield(block, p, start_text):
     """Internode p's tables as the start set wrote them (`block`, lines), its skin_longitudinal
     `plastic` line replaced by the one of YIELD_STRAIN[p] (or dropped: elastic)."""
-    e_b = tomllib.loads(start_text)["internode"][f"IN-{p}"]["skin_longitudinal"]["youngs_modulus"]
+    start = tomllib.loads(start_text)
+    fit = start.get("fit", {}).get(f"IN-{p}", {})
+    if (fit.get("skin_yield_strain"), fit.get("skin_hardening")) == (YIELD_STRAIN.get(p), SKIN_HARDENING.get(p)):
+        return list(block)  # the start set's own hinge: its line as written (not re-derived at 6 digits)
+    e_b = start["internode"][f"IN-{p}"]["skin_longitudinal"]["youngs_modulus"]
     out, inside = [], False
 
     def close_table():  # the plastic line goes last in the skin_longitudinal table
@@ -889,7 +921,12 @@ def write_set(factors, ec, ed, sens, history, command, best, first_tag="referenc
               f"loss = {fmt(LOSS)}", f"loss_scale = {toml_float(LOSS_SCALE)}",
               f"bounds_k = [{math.exp(BOUNDS[0]):.3g}, {math.exp(BOUNDS[1]):.3g}]",
               "bounds_k_by_group = { " + ", ".join(f"{g} = [{math.exp(a):.3g}, {math.exp(b):.3g}]" for g, (a, b) in GROUP_BOUNDS.items()) + " }",
-              "sensitivity_internodes = " + fmt([f"{sec}: IN-{p}" for sec, p in SENSITIVITY_INTERNODE.items()]), ""]
+              "sensitivity_internodes = " + fmt([f"{sec}: IN-{p}" for sec, p in SENSITIVITY_INTERNODE.items()])]
+    if len(SEEDS) > 1:
+        lines.append(f"seeds = {list(SEEDS)}")
+        lines.append('seeds_note = "every point of this fit ran at these seeds; its residuals are of the mean of the '
+                     'features over them (the sensitivities ran at the first seed)"')
+    lines.append("")
     for sec, table in sens.items():
         lines.append(f"[fit.sensitivity.{sec}]")
         for (e, q, u), row in sorted(table.items()):
@@ -954,6 +991,10 @@ def main(argv=None):
                     "from the start set; skin_yield_strain=E sets its yield strain, 0 elastic; skin_hardening=H its plastic "
                     "modulus / E_B, < 0 softens) as a candidate for its "
                     "stored point; repeatable, also per internode; combines with --skin-yield-strains")
+    ap.add_argument("--seeds", default="0", metavar="K,K,...", help="run every realised point at these seeds and fit "
+                    "the mean of their features (the sensitivities at the first seed only); default 0")
+    ap.add_argument("--start-sensitivities", action="store_true", help="with --start: no sensitivity runs; the start "
+                    "set's [fit.sensitivity.*] tables are the first linearisation (a group they lack stays at its start value)")
     ap.add_argument("--ec-only", action="store_true", help="refit only the ear-sheet restitutions (EC) and rewrite those "
                     "tables of data/parameters/calibrated-coarse.toml in place")
     ap.add_argument("--ed-only", action="store_true", help="refit only the shank-ear tensile strength (ED; shank E_B of "
@@ -961,7 +1002,15 @@ def main(argv=None):
     args = ap.parse_args(argv)
     if args.ec_only and args.ed_only:
         raise SystemExit("--ec-only and --ed-only: one at a time (each rewrites its own tables)")
-    global PITH, LOSS, EAR_BODY
+    global PITH, LOSS, EAR_BODY, SEEDS
+    try:
+        SEEDS = tuple(int(v) for v in args.seeds.split(","))
+    except ValueError:
+        raise SystemExit(f"--seeds {args.seeds}: give seeds, e.g. 0,1,2") from None
+    if not SEEDS or min(SEEDS) < 0 or len(set(SEEDS)) != len(SEEDS):
+        raise SystemExit(f"--seeds {args.seeds}: distinct non-negative seeds")
+    if args.start_sensitivities and not args.start:
+        raise SystemExit("--start-sensitivities needs --start (the set whose sensitivity tables are used)")
     PITH = args.pith or bool(args.start and start_has_pith(args.start))
     in_place = args.ec_only or args.ed_only
     EAR_BODY = args.ear_body_restitution or bool(args.start and start_model_switch(args.start, "ear_body_restitution")) \
@@ -1037,7 +1086,7 @@ def main(argv=None):
     print(f"1. baseline ({'the start set ' + args.start if args.start else 'reference set'})", flush=True)
     run_all(path, args.jobs, cache, [r for p in fitted for r in realise(p, x_start[p])])
     sections = {section(p) for p in fitted}
-    if no_fit:  # no fit step: no sensitivities either (the start set's are kept)
+    if no_fit or args.start_sensitivities:  # no sensitivity runs: the start set's tables
         sens = {}
     else:
         print("2. sensitivities", flush=True)

@@ -147,6 +147,58 @@ def test_calibration_step_recovers_known_factors():
         assert abs(got - want) < 1e-12, (k, got, want)
 
 
+def test_fit_holds_a_group_without_sensitivities_where_it_starts():
+    """`--start-sensitivities` with tables from before a group existed (the shipped set's
+    lack core_particles): that group must stay at its start value, not be pulled to k = 1,
+    and the others still fit the known problem."""
+    groups = calibrate.GROUPS["A"]
+    truth = KNOWN_TRUTH[:-1] + [math.log(0.5)]
+    # the "model" does not depend on core_particles, and no row names it
+    sens = {k: dict(zip(groups[:-1], row[:-1])) for k, row in KNOWN_S.items()}
+    point = {k: (100.0, 100.0 * math.exp(sum(s * x for s, x in zip(row[:-1], truth[:-1])))) for k, row in KNOWN_S.items()}
+    x = calibrate.fit_internode(4, point, [0.0] * 6 + [math.log(0.5)], sens, step=5.0)
+    assert x[-1] == math.log(0.5)
+    for got, want in zip(x[:-1], truth[:-1]):
+        assert abs(got - want) < 0.05, (x, truth)
+
+
+def test_seed_mean_of_a_point_and_the_seeds_of_its_runs(monkeypatch):
+    """`--seeds`: every run of a point is repeated at each seed (seed 0 writes none) and its
+    features are their mean; a feature one seed's run lacks is NaN, not the others' mean. The
+    sensitivity runs stay at the first seed."""
+    monkeypatch.setattr(calibrate, "SEEDS", (0, 3))
+    runs = calibrate.point_runs(1, {}, "coarse")
+    assert [s for s, _ in runs] == [f"{e}?internode=1&set=reference&resolution=coarse{k}"
+                                    for k in ("", "&seed=3") for e in ("SC", "LC", "TB", "DC")]
+    sens_specs = {s for s, _ in calibrate.sensitivity_runs({"A": {}}, "coarse")}
+    assert sens_specs and not any("seed=" in s for s in sens_specs)
+
+    class FakeCache:
+        def __init__(self, data):
+            self.data = data
+
+        def get(self, s, o):
+            return self.data.get(s)
+
+    feats = {runs[0][0]: {"F_kappa_0.75[N]": 100.0, "work[J]": 2.0}, runs[4][0]: {"F_kappa_0.75[N]": 140.0},
+             runs[2][0]: {"DoP[mm]": 5.0}, runs[6][0]: {"DoP[mm]": 7.0}}
+    cache = FakeCache({s: {"features": f} for s, f in feats.items()})
+    sc_tb = [runs[i] for i in (0, 2, 4, 6)]
+    got = calibrate.collect(cache, sc_tb)
+    assert got[("SC", "F_kappa_0.75", "N")] == 120.0 and got[("TB", "DoP", "mm")] == 6.0
+    assert math.isnan(got[("SC", "work", "J")])  # seed 3's SC run has no work
+    # one seed: the run's own values, as before --seeds
+    assert calibrate.collect(cache, [runs[0]]) == {("SC", "F_kappa_0.75", "N"): 100.0, ("SC", "work", "J"): 2.0}
+
+
+def test_start_sensitivities_carry_the_units_of_the_measured_metrics():
+    sens = calibrate.start_sensitivities(calibrate.OUT_TOML)
+    assert set(sens) == {"A", "B"}
+    keys = set(sens["A"])
+    assert ("TB", "DoP", "mm") in keys and ("SC", "F_kappa_0.75", "N") in keys and ("DC", "work", "J") in keys
+    assert all(u is not None for _, _, u in keys)
+
+
 def test_robust_loss_lets_an_unreachable_metric_go(monkeypatch):
     """The known-factor problem above with one metric the model cannot reach (its measurement
     ×3, further out than SC F at IN-10, +113 %, is for the coarse ring): plain least squares
@@ -515,6 +567,27 @@ def test_a_start_set_point_that_wins_is_written_back_verbatim(monkeypatch, tmp_p
     assert math.isclose(fit4["residuals_pct_start"]["SC.work"], 100 * (9.0 / 6.27 - 1), abs_tol=0.05)
     k = fit4["factors_start"]["skin_geometry_contact"]
     assert math.isclose(k, 1 / fit4["factors"]["skin_particles"], rel_tol=1e-5)  # the changed start
+
+
+def test_a_verbatim_internode_keeps_its_hinge_line_as_written(monkeypatch):
+    """An internode stored at the start set's own point, with the start set's own hinge, keeps
+    its `plastic` line as written: re-deriving it from E_B read back at 6 digits moved IN-2's
+    yield stress from 5.07067e7 to 5.07066e7 (a perturbation of a fracture run). A changed
+    yield strain still writes the new line."""
+    start = calibrate.OUT_TOML
+    text = start.read_text()
+    monkeypatch.setattr(calibrate, "YIELD_STRAIN", calibrate.start_fit_values(start, "skin_yield_strain"))
+    monkeypatch.setattr(calibrate, "SKIN_HARDENING", calibrate.start_fit_values(start, "skin_hardening"))
+    hinged = sorted(calibrate.YIELD_STRAIN)
+    assert hinged
+    for p in hinged:
+        block = calibrate.toml_tables(text, f"internode.IN-{p}")
+        assert calibrate.with_yield(block, p, text) == block, p
+    p = hinged[0]
+    calibrate.YIELD_STRAIN[p] *= 2
+    block = calibrate.toml_tables(text, f"internode.IN-{p}")
+    changed = [line for line in calibrate.with_yield(block, p, text) if line.startswith("plastic")]
+    assert len(changed) == 1 and changed[0] not in block
 
 
 def test_start_at_sets_the_named_factors_of_one_fitted_internode(monkeypatch):
