@@ -4,8 +4,9 @@ several seeds (`python -m maizedem.validate --seed K --out DIR`), side by side.
     python -m maizedem.seed_spread out/validation out/validation_seed1 out/validation_seed2 [--out FILE.md]
 
 The calibrated set was fitted on seed 0's runs (the packing of the core and the drawn bond
-strengths), and its stored point was picked among realised iterates by their score, so seed 0's
-score carries that choice; another seed is an independent sample of the same model. Prints (and
+strengths), then (fit 19) on the mean of seeds 0–2, and its stored point was picked among
+realised iterates by their score, so those seeds' scores carry that choice; seed 3 and above
+are independent samples of the same model. Prints (and
 with --out writes) the score of each report, the metrics within 30 % at every seed, the score
 of the features averaged over the seeds (the measured values are means over samples too, 10
 stalks per internode in SC, LC, TB and DC, 3.5, or fits through them), and each metric that

@@ -32,7 +32,7 @@ STROKE_TB_M = 0.030
 def run_specs(experiments, internodes, set_name, resolution, seed=0):
     """(experiment, internode, scenario) of every run. `seed` (packing and bond strengths;
     0, the default, is not written) goes into every scenario, so a report can be repeated
-    over seeds to see how much of its score is the one realisation the set was fitted on."""
+    over seeds to see how much of its score is the realisations the set was fitted on."""
     if not isinstance(seed, int) or seed < 0:
         raise ValueError(f"seed must be a non-negative integer, not {seed!r}")
     specs = []
@@ -335,7 +335,7 @@ def main(argv=None):
     ap.add_argument("--only", default="SC,LC,TB,CB,DC,ED,EC")
     ap.add_argument("--internodes", default="1,2,3,4,5,6,7,8,9,10")
     ap.add_argument("--seed", type=int, default=0, help="seed of the core packing and the drawn bond strengths in every run "
-                    "(0, the default, is the realisation the calibrated set was fitted on)")
+                    "(0, the default; the calibrated set was fitted at seed 0, then to the mean of seeds 0-2)")
     ap.add_argument("--vtk", default=None, metavar="DIR", help=f"also write {VTK_FRAMES + 1} VTK frames of every run into DIR (ParaView)")
     args = ap.parse_args(argv)
     args.set = args.set or DEFAULT_SET[args.resolution]
@@ -392,7 +392,7 @@ def main(argv=None):
              f"(the thesis's acceptance criterion); wall time {report['wall_seconds']} s.", "",
              "Effects beyond the thesis's model in this set: " + (", ".join(effects) if effects else "none") + ".", "",
              f"Seed {args.seed} of the core packing and the bond strengths"
-             + (" (the realisation the set was fitted on)" if args.seed == 0 and args.set.startswith("calibrated-coarse") else "")
+             + (" (a seed the set was fitted on: seed 0, then the mean of seeds 0–2)" if args.seed in (0, 1, 2) and args.set.startswith("calibrated-coarse") else "")
              + ": one sample of a stochastic model, where each measured value is a mean over 10–20 samples or a fit through them (3.5); "
              "`--seed K` runs another, `python -m maizedem.seed_spread DIR...` compares them (docs/calibration.md).", "",
              "| group | n | within 15 % | within 30 % |", "|---|---|---|---|"]
