@@ -318,8 +318,8 @@ def collect(cache, runs):
             per_key.setdefault(key, []).append(v)
     out = {}
     for key, vs in per_key.items():
-        ok = len(vs) == n_runs[key[0]] and all(v is not None and math.isfinite(v) for v in vs)
-        out[key] = sum(vs) / len(vs) if ok else (vs[0] if n_runs[key[0]] == 1 else float("nan"))
+        ok = len(vs) == n_runs[key[0]] and all(math.isfinite(v) for v in vs)
+        out[key] = sum(vs) / len(vs) if ok else float("nan")
     return out
 
 

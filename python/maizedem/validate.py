@@ -29,6 +29,14 @@ PRELOAD = {"SC": 2.0, "LC": 5.0, "TB": 2.0, "CB": 2.0}
 STROKE_TB_M = 0.030
 
 
+def fitted_seeds(set_name):
+    """The seeds a parameter set's fit ran at: its `[fit] seeds` (a seed-mean fit), else 0 for
+    a fitted set; none for a set that was not fitted here (reference, calibrated-thesis)."""
+    path = measured.DATA / "parameters" / f"{set_name}.toml"
+    fit = measured.load(f"parameters/{set_name}.toml").get("fit") if path.exists() else None
+    return set(fit.get("seeds", [0])) if fit else set()
+
+
 def run_specs(experiments, internodes, set_name, resolution, seed=0):
     """(experiment, internode, scenario) of every run. `seed` (packing and bond strengths;
     0, the default, is not written) goes into every scenario, so a report can be repeated
@@ -335,7 +343,7 @@ def main(argv=None):
     ap.add_argument("--only", default="SC,LC,TB,CB,DC,ED,EC")
     ap.add_argument("--internodes", default="1,2,3,4,5,6,7,8,9,10")
     ap.add_argument("--seed", type=int, default=0, help="seed of the core packing and the drawn bond strengths in every run "
-                    "(0, the default; the calibrated set was fitted at seed 0, then to the mean of seeds 0-2)")
+                    "(0, the default; a fitted set's [fit] seeds lists the seeds it was fitted at)")
     ap.add_argument("--vtk", default=None, metavar="DIR", help=f"also write {VTK_FRAMES + 1} VTK frames of every run into DIR (ParaView)")
     args = ap.parse_args(argv)
     args.set = args.set or DEFAULT_SET[args.resolution]
@@ -392,7 +400,8 @@ def main(argv=None):
              f"(the thesis's acceptance criterion); wall time {report['wall_seconds']} s.", "",
              "Effects beyond the thesis's model in this set: " + (", ".join(effects) if effects else "none") + ".", "",
              f"Seed {args.seed} of the core packing and the bond strengths"
-             + (" (a seed the set was fitted on: seed 0, then the mean of seeds 0–2)" if args.seed in (0, 1, 2) and args.set.startswith("calibrated-coarse") else "")
+             + (f" (a seed the set was fitted on: seeds {', '.join(map(str, sorted(fitted_seeds(args.set))))})"
+                if args.seed in fitted_seeds(args.set) else "")
              + ": one sample of a stochastic model, where each measured value is a mean over 10–20 samples or a fit through them (3.5); "
              "`--seed K` runs another, `python -m maizedem.seed_spread DIR...` compares them (docs/calibration.md).", "",
              "| group | n | within 15 % | within 30 % |", "|---|---|---|---|"]
