@@ -20,7 +20,7 @@
 use super::sc::{body, cylinder_touch, extent, standard_probes, Common, START_GAP};
 use super::{number, Options};
 use crate::error::Result;
-use crate::plant::{internode_sample, PlantData, Section};
+use crate::plant::{PlantData, Section};
 use crate::scenario::{Meta, ScenarioFile, ShapeDef};
 
 /// Default loading-rate factor of LC in Section A: 300 mm/min × 400 = 2 m/s, as SC (an
@@ -57,7 +57,7 @@ pub const DT_SAFETY: f64 = 0.5;
 
 /// Build the LC scenario.
 pub fn build(o: &Options) -> Result<ScenarioFile> {
-    o.only(&["edge"])?;
+    o.only(&["edge", "direction"])?;
     let edge = o.choice("edge", &["wedge", "cylinder"])?;
     let section = PlantData::load()?.internode(o.internode)?.section;
     let c = Common::new(o, "LC", if section == Section::A { DEFAULT_RATE } else { DEFAULT_RATE_SECTION_B })?;
@@ -65,7 +65,7 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
     let half_angle = 0.5 * number(&c.app, "LC", "edge_included_angle_deg")?.to_radians();
     let edge_len = number(&c.app, "LC", "edge_length_mm")? * 1e-3;
     let kappa = number(&c.app, "LC", "kappa_end")?;
-    let seg = internode_sample(&c.set, &c.plant, o.resolution, o.internode, None, o.seed)?;
+    let seg = c.sample(o, None)?;
     let d = seg.outer_diameter;
     let (z_lo, _, x_lo, x_hi) = extent(&seg);
     let x_mid = 0.5 * (x_lo + x_hi);

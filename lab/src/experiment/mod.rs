@@ -16,7 +16,8 @@
 //! | `seed` | 0 | seed of packing and bond strengths |
 //! | `pith` | the set's `[model] section_b_pith` | `1`: Section B internodes get a pith core (ours, not the thesis: data/plant.toml `[structure.section_B_pith]`); `0`: hollow as in the thesis |
 //! | `ear_restitution` | the set's `[model] ear_body_restitution` | EC, ED: `body`: the ear rebounds with e as one body however many of its spheres touch (ours, not the thesis: core `ClumpRestitution::Body`); `spheres`: E.6 per sphere contact as in the thesis |
-//! | others | | experiment-specific (e.g. EC `sheet=steel|polyethylene`, `orientation=axial|radial`) |
+//! | `direction` | 0 | SC, LC, TB: loading direction (degrees): the sample is turned by it about its axis, the tool still loads along −z (5.3.1, Figure 5.8(a): 0°, 45°, 90°, 135°) |
+//! | others | | experiment-specific (e.g. EC `sheet=steel|polyethylene`, `orientation=axial|radial`; DC `ends=fixed|free`, `edge=sharp|round`, `length`) |
 //!
 //! Quasi-static accelerations (`rate`, `mass`) are explicit in the name and reported by
 //! the `quasi_static_index` probe (kinetic energy / tool work).

@@ -21,7 +21,7 @@
 //! ([`Common`]): options, real and scaled tool speed, numerics, name and description.
 
 use super::{apparatus, number, probe, quasi_static_probe, Options};
-use crate::error::Result;
+use crate::error::{LabError, Result};
 use crate::plant::{internode_sample, ParameterSet, PlantData, StalkSegment};
 use crate::scenario::{GeometryDef, Meta, Numerics, OutputDef, ScenarioFile, ShapeDef};
 
@@ -65,6 +65,9 @@ pub(super) struct Common {
     pub real_speed: f64,
     /// Tool speed in the run (m/s) = real × rate.
     pub speed: f64,
+    /// Loading direction (degrees, option `direction`, default 0): the sample is turned by
+    /// it about its axis before the tool loads it along −z (5.3.1: 0°, 45°, 90°, 135°).
+    pub direction_deg: f64,
 }
 
 impl Common {
@@ -75,33 +78,49 @@ impl Common {
         let app = apparatus()?;
         let rate = o.rate.unwrap_or(default_rate);
         let real_speed = number(&app, section, "speed_mm_per_min")? * 1e-3 / 60.0;
-        Ok(Common { set, plant, app, rate, real_speed, speed: real_speed * rate })
+        let direction_deg = match o.extra.get("direction") {
+            None => 0.0,
+            Some(v) => v.parse::<f64>().ok().filter(|a| a.is_finite()).ok_or_else(|| LabError::Invalid(format!("{section} direction = '{v}' is not an angle in degrees")))?,
+        };
+        Ok(Common { set, plant, app, rate, real_speed, speed: real_speed * rate, direction_deg })
+    }
+
+    /// The sample of IN-p (`length_m`: None = the whole internode), turned to the loading
+    /// direction.
+    pub fn sample(&self, o: &Options, length_m: Option<f64>) -> Result<StalkSegment> {
+        let mut seg = internode_sample(&self.set, &self.plant, o.resolution, o.internode, length_m, o.seed)?;
+        if self.direction_deg != 0.0 {
+            seg.turn_about_axis(self.direction_deg.to_radians());
+        }
+        Ok(seg)
     }
 
     /// The scenario name with every option.
     pub fn name(&self, exp: &str, o: &Options, extra: &str) -> String {
         format!(
-            "{exp}?internode={}&resolution={}&set={}&rate={}&mass={}&seed={}{}{extra}",
+            "{exp}?internode={}&resolution={}&set={}&rate={}&mass={}&seed={}{}{}{extra}",
             o.internode,
             o.resolution.name(),
             o.set,
             self.rate,
             o.mass,
             o.seed,
-            o.pith_suffix()
+            o.pith_suffix(),
+            if self.direction_deg != 0.0 { format!("&direction={}", self.direction_deg) } else { String::new() }
         )
     }
 
     /// The accelerations, for the description.
     pub fn accelerations(&self, o: &Options) -> String {
         format!(
-            "tool speed {:.4} m/s = real test speed {} mm/min × rate {}, density scale {}, parameter set {}, resolution {}",
+            "tool speed {:.4} m/s = real test speed {} mm/min × rate {}, density scale {}, parameter set {}, resolution {}, loading direction {}°",
             self.speed,
             self.real_speed * 60e3,
             self.rate,
             o.mass,
             o.set,
-            o.resolution.name()
+            o.resolution.name(),
+            self.direction_deg
         )
     }
 
@@ -162,11 +181,11 @@ pub(super) fn standard_probes(fixed: &str, fixed_what: &str) -> Vec<OutputDef> {
 
 /// Build the SC scenario.
 pub fn build(o: &Options) -> Result<ScenarioFile> {
-    o.only(&[])?;
+    o.only(&["direction"])?;
     let c = Common::new(o, "SC", DEFAULT_RATE)?;
     let length = number(&c.app, "SC", "sample_length_mm")? * 1e-3;
     let kappa = number(&c.app, "SC", "kappa_end")?;
-    let seg = internode_sample(&c.set, &c.plant, o.resolution, o.internode, Some(length), o.seed)?;
+    let seg = c.sample(o, Some(length))?;
     let d = seg.outer_diameter;
     let (z_lo, z_hi, x_lo, x_hi) = extent(&seg);
     let x_mid = 0.5 * (x_lo + x_hi);
@@ -198,4 +217,47 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
     ];
     f.outputs = standard_probes("bottom_plate", "bottom plate");
     Ok(f)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The sphere centres of an SC sample, their distance from the stalk axis and angle.
+    fn polar(f: &ScenarioFile) -> Vec<(f64, f64, f64)> {
+        f.spheres.iter().map(|s| (s.position[0], s.position[1].hypot(s.position[2]), s.position[2].atan2(s.position[1]))).collect()
+    }
+
+    #[test]
+    fn direction_turns_the_sample_about_its_axis() {
+        let base = build(&Options::parse("internode=4").unwrap()).unwrap();
+        let turned = build(&Options::parse("internode=4&direction=45").unwrap()).unwrap();
+        assert!(turned.scenario.name.ends_with("&direction=45"), "{}", turned.scenario.name);
+        assert!(!base.scenario.name.contains("direction"));
+        assert_eq!(base.spheres.len(), turned.spheres.len());
+        let quarter = core::f64::consts::FRAC_PI_4;
+        for ((x0, r0, a0), (x1, r1, a1)) in polar(&base).into_iter().zip(polar(&turned)) {
+            assert!((x1 - x0).abs() < 1e-15 && (r1 - r0).abs() < 1e-12, "axial position and radius kept");
+            if r0 > 1e-9 {
+                let da = (a1 - a0 - quarter).rem_euclid(core::f64::consts::TAU);
+                assert!(da.min(core::f64::consts::TAU - da) < 1e-9, "turned by 45°: {a0} → {a1}");
+            }
+        }
+        // The plates follow the turned sample: the top plate still starts START_GAP above it.
+        let z_hi = turned.spheres.iter().map(|s| s.position[2] + s.radius).fold(f64::NEG_INFINITY, f64::max);
+        let top = turned.geometry.iter().find(|g| g.name == "top_plate").unwrap();
+        assert!((top.position[2] - z_hi - START_GAP).abs() < 1e-12);
+        // One ring pitch (18° on the coarse 20-sphere ring) maps the skin onto itself.
+        let pitch = build(&Options::parse("internode=4&direction=18").unwrap()).unwrap();
+        let skin = |f: &ScenarioFile| f.spheres.iter().filter(|s| matches!(s.type_id % 10, 1 | 2)).map(|s| s.position).collect::<Vec<_>>();
+        let (a, b) = (skin(&base), skin(&pitch));
+        assert_eq!(a.len(), b.len());
+        for q in &b {
+            let nearest = a.iter().map(|p| (0..3).map(|k| (p[k] - q[k]).powi(2)).sum::<f64>().sqrt()).fold(f64::INFINITY, f64::min);
+            assert!(nearest < 1e-12, "a turned skin sphere lands on a skin site ({nearest} m away)");
+        }
+        for bad in ["direction=north", "direction=inf"] {
+            assert!(build(&Options::parse(&format!("internode=4&{bad}")).unwrap()).is_err(), "{bad}");
+        }
+    }
 }

@@ -19,7 +19,6 @@
 use super::sc::{body, cylinder_touch, extent, standard_probes, Common, START_GAP};
 use super::{number, Options};
 use crate::error::{LabError, Result};
-use crate::plant::internode_sample;
 use crate::scenario::{Meta, ScenarioFile, ShapeDef};
 
 /// The runs go this fraction of the stroke past it, so the work to the end of the stroke
@@ -47,14 +46,14 @@ pub const DT_SAFETY: f64 = 0.7;
 
 /// Build the TB scenario.
 pub fn build(o: &Options) -> Result<ScenarioFile> {
-    o.only(&[])?;
+    o.only(&["direction"])?;
     let c = Common::new(o, "TB", DEFAULT_RATE)?;
     let span = number(&c.app, "TB", "span_mm")? * 1e-3;
     let r_tool = 0.5e-3 * number(&c.app, "TB", "tool_diameter_mm")?;
     let r_sup = 0.5e-3 * number(&c.app, "TB", "support_diameter_mm")?;
     let cyl = number(&c.app, "TB", "cylinder_length_mm")? * 1e-3;
     let stroke = number(&c.app, "TB", "stroke_mm")? * 1e-3;
-    let seg = internode_sample(&c.set, &c.plant, o.resolution, o.internode, None, o.seed)?;
+    let seg = c.sample(o, None)?;
     let (_, _, x_lo, x_hi) = extent(&seg);
     let len = x_hi - x_lo;
     if len <= span {

@@ -712,6 +712,17 @@ impl StalkSegment {
         self.spheres.len()
     }
 
+    /// Turn every sphere about the stalk axis (x, through y = z = 0) by `angle` (rad, from
+    /// +y towards +z): the loading direction of 5.3.1 (Figure 5.8(a)), since the apparatus
+    /// always loads along z. Bonds form from the turned positions, so they turn with them.
+    pub fn turn_about_axis(&mut self, angle: f64) {
+        let (sin, cos) = angle.sin_cos();
+        for s in &mut self.spheres {
+            let [x, y, z] = s.position;
+            s.position = [x, cos * y - sin * z, sin * y + cos * z];
+        }
+    }
+
     /// The `[bonds.form]` of this segment.
     pub fn form(&self) -> FormDef {
         FormDef { eta: self.eta, rules: self.rules.clone() }
