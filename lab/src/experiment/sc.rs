@@ -259,5 +259,14 @@ mod tests {
         for bad in ["direction=north", "direction=inf"] {
             assert!(build(&Options::parse(&format!("internode=4&{bad}")).unwrap()).is_err(), "{bad}");
         }
+        // LC and TB take the same option through `Common::sample`; CB does not know it.
+        let o = Options::parse("internode=4&direction=45").unwrap();
+        for f in [super::super::lc::build(&o).unwrap(), super::super::tb::build(&o).unwrap()] {
+            assert!(f.scenario.name.contains("&direction=45"), "{}", f.scenario.name);
+            // the first skin sphere of every layer sits at 0° on the same ring
+            let ((_, r0, a0), (_, r1, a1)) = (polar(&base)[0], polar(&f)[0]);
+            assert!((r1 - r0).abs() < 1e-12 && (a1 - a0 - quarter).abs() < 1e-9, "first skin sphere turned by 45°: {a0} → {a1}");
+        }
+        assert!(super::super::cb::build(&Options::parse("direction=45").unwrap()).is_err());
     }
 }
