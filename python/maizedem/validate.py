@@ -395,13 +395,13 @@ def main(argv=None):
     runs_by_key = {(k[0], k[1] if k[0] != "EC" else 0): v for k, v in runs.items()}
     plots(out, {k: v for k, v in runs_by_key.items() if k[0] != "EC"}, table, metrics)
     seed_txt = f", seed {args.seed}" if args.seed else ""
+    fitted = sorted(fitted_seeds(args.set))
     lines = [f"# Virtual laboratory vs measurements ({args.resolution} resolution, parameter set `{args.set}`{seed_txt})", "",
              f"{n} metrics: {summary['within_15pct']} within 15 %, {summary['within_30pct']} within 30 % "
              f"(the thesis's acceptance criterion); wall time {report['wall_seconds']} s.", "",
              "Effects beyond the thesis's model in this set: " + (", ".join(effects) if effects else "none") + ".", "",
              f"Seed {args.seed} of the core packing and the bond strengths"
-             + (f" (a seed the set was fitted on: seeds {', '.join(map(str, sorted(fitted_seeds(args.set))))})"
-                if args.seed in fitted_seeds(args.set) else "")
+             + (f" (a seed the set was fitted on: seeds {', '.join(map(str, fitted))})" if args.seed in fitted else "")
              + ": one sample of a stochastic model, where each measured value is a mean over 10–20 samples or a fit through them (3.5); "
              "`--seed K` runs another, `python -m maizedem.seed_spread DIR...` compares them (docs/calibration.md).", "",
              "| group | n | within 15 % | within 30 % |", "|---|---|---|---|"]
