@@ -259,9 +259,8 @@ fn j_plastic_bond_follows_elastic_hardening_and_unloading_slopes() {
             zero_at = Some(phi + (prev.0 - phi) * (0.0 - mm) / (prev.1 - mm));
             plastic_at_zero = w.bonds()[0].plastic.rotation[0];
         }
-        if s < n / 10 {
-            prev = (phi, mm);
-        } else if zero_at.is_none() {
+        // Keep the last point until the zero crossing has been interpolated.
+        if s < n / 10 || zero_at.is_none() {
             prev = (phi, mm);
         }
     }

@@ -634,7 +634,7 @@ impl Model for MaizeLab {
                 self.vtk.steps += 1;
                 // Nothing below runs (nor allocates) with vtk_path empty.
                 let every = self.vtk.every as u64;
-                if !self.vtk.path.is_empty() && self.vtk.steps % every == 0 {
+                if !self.vtk.path.is_empty() && self.vtk.steps.is_multiple_of(every) {
                     let k = self.vtk.steps / every;
                     if let Err(f) = write_vtk_frame(&b.run, &self.vtk.path, k) {
                         let reached = t + (b.run.time() - t0);

@@ -621,15 +621,11 @@ impl Run {
                     let v = self.evaluate(&self.outputs[of]);
                     self.derived[slot] = self.derived[slot].max(v);
                 }
-                Binding::TimePositive { slot, of } => {
-                    if self.evaluate(&self.outputs[of]) > 0.0 {
-                        self.derived[slot] += h;
-                    }
+                Binding::TimePositive { slot, of } if self.evaluate(&self.outputs[of]) > 0.0 => {
+                    self.derived[slot] += h;
                 }
-                Binding::Sample { slot, of, at } | Binding::Change { slot, of, at } => {
-                    if t <= at + 0.5 * h {
-                        self.derived[slot] = self.evaluate(&self.outputs[of]);
-                    }
+                Binding::Sample { slot, of, at } | Binding::Change { slot, of, at } if t <= at + 0.5 * h => {
+                    self.derived[slot] = self.evaluate(&self.outputs[of]);
                 }
                 Binding::BlockMean { slot, of, window } => {
                     // The value after the sub-step stands for the whole sub-step.
@@ -991,7 +987,8 @@ pub(crate) fn analytic(f: &ScenarioFile, c: &CheckDef) -> Result<crate::scenario
         "zero" => (0.0, true, "no force (objectivity)".into()),
         other => return Err(invalid(format!("{what}: unknown analytic formula '{other}'"))),
     };
-    if !(c.tolerance > 0.0) {
+    // Written so that NaN is refused too.
+    if c.tolerance.is_nan() || c.tolerance <= 0.0 {
         return Err(invalid(format!("{what}: tolerance must be > 0")));
     }
     Ok(crate::scenario::Check { output: c.output.clone(), expected, tolerance: c.tolerance, absolute, description })

@@ -928,10 +928,12 @@ impl Scenario {
                         "yield_stress" | "hardening_modulus" | "plastic_axial" | "plastic_bending" => {
                             let pl = bc.plastic.get_or_insert(PlasticDef { yield_stress: f64::INFINITY, hardening_modulus: 0.0, axial: true, bending: true });
                             let flag = || -> Result<bool> {
-                                match value {
-                                    v if v == 0.0 => Ok(false),
-                                    v if v == 1.0 => Ok(true),
-                                    _ => Err(LabError::Invalid(format!("parameter {name} = {value}: 1 (flows) or 0 (stays elastic)"))),
+                                if value == 0.0 {
+                                    Ok(false)
+                                } else if value == 1.0 {
+                                    Ok(true)
+                                } else {
+                                    Err(LabError::Invalid(format!("parameter {name} = {value}: 1 (flows) or 0 (stays elastic)")))
                                 }
                             };
                             match field {

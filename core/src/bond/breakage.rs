@@ -59,7 +59,7 @@ pub fn check(s: &BondStresses, strength: &[f64; 3]) -> Option<FailureMode> {
     for (r, m) in ratios {
         // Strength 0 (a draw clipped at zero) fails at any positive stress.
         let r = if r.is_nan() { 0.0 } else { r };
-        if r >= 1.0 && worst.map_or(true, |(w, _)| r > w) {
+        if r >= 1.0 && worst.is_none_or(|(w, _)| r > w) {
             worst = Some((r, m));
         }
     }

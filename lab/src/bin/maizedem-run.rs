@@ -69,7 +69,7 @@ fn main() {
     });
     // Advance in the finest grid the prints and frames need.
     let n = prints.max(frames).max(1);
-    let frame_every = if frames > 0 { (n / frames).max(1) } else { usize::MAX };
+    let frame_every = n.checked_div(frames).map_or(usize::MAX, |k| k.max(1));
     let print_every = (n / prints.max(1)).max(1);
     if let Some(stem) = &vtk {
         if let Some(dir) = std::path::Path::new(stem).parent() {
