@@ -518,7 +518,8 @@ impl<S: Storage> World<S> {
         Ok(())
     }
 
-    /// Set pose and velocities of a Prescribed or Fixed particle (kinematic driving).
+    /// Set pose and velocities of a Prescribed or Fixed particle (kinematic driving). A Fixed
+    /// particle takes a pose only: a non-zero velocity is refused (it stays at rest).
     pub fn set_particle_kinematics(&mut self, i: u32, position: Vec3, orientation: Quat, velocity: Vec3, angular_velocity: Vec3) -> Result<()> {
         if !is_finite(&position) || !is_finite(&velocity) || !is_finite(&angular_velocity) {
             return Err(Error::InvalidParameter { name: "kinematics", value: f64::NAN });
@@ -526,6 +527,10 @@ impl<S: Storage> World<S> {
         let p = self.particles.get_mut(i as usize)?;
         if p.motion == Motion::ClumpMember {
             return Err(Error::InvalidParameter { name: "kinematics.clump_member", value: i as f64 });
+        }
+        // A fixed particle stays at rest: a velocity would reach its contacts for a step.
+        if p.motion == Motion::Fixed && (velocity.norm() > 0.0 || angular_velocity.norm() > 0.0) {
+            return Err(Error::InvalidParameter { name: "kinematics.fixed_velocity", value: velocity.norm().max(angular_velocity.norm()) });
         }
         p.position = position;
         p.orientation = orientation;
@@ -535,13 +540,17 @@ impl<S: Storage> World<S> {
     }
 
     /// Set the velocity (m/s) and angular velocity (rad/s) of clump `c` (its angular
-    /// momentum follows from the inertia at the current orientation).
+    /// momentum follows from the inertia at the current orientation). A Fixed clump refuses
+    /// a non-zero velocity.
     pub fn set_clump_velocity(&mut self, c: u32, velocity: Vec3, angular_velocity: Vec3) -> Result<()> {
         if !is_finite(&velocity) || !is_finite(&angular_velocity) {
             return Err(Error::InvalidParameter { name: "clump.velocity", value: f64::NAN });
         }
         let s = self.config.density_scale;
         let cl = self.clumps.get_mut(c as usize)?;
+        if cl.motion == Motion::Fixed && (velocity.norm() > 0.0 || angular_velocity.norm() > 0.0) {
+            return Err(Error::InvalidParameter { name: "clump.fixed_velocity", value: velocity.norm().max(angular_velocity.norm()) });
+        }
         cl.velocity = velocity;
         cl.angular_velocity = angular_velocity;
         cl.angular_momentum = cl.inertia_world() * angular_velocity * s;
@@ -886,6 +895,13 @@ impl<S: Storage> World<S> {
             let k_n = if a.motion == Motion::ClumpMember || b.motion == Motion::ClumpMember { HertzMindlin.normal_stiffness(props, radius, overlap) } else { 0.0 };
             let (ma, ia) = inertial(a, cs, s, k_n);
             let (mb, ib) = inertial(b, cs, s, k_n);
+            if !ma.is_finite() && !mb.is_finite() {
+                // Two held bodies (a member of a held clump and a held particle or clump):
+                // neither responds, and their infinite masses would make the dashpot ∞·0.
+                pair.touching = false;
+                pair.tangential = Vec3::zeros();
+                continue;
+            }
             let input = ContactInput {
                 normal: n,
                 overlap,
@@ -947,6 +963,12 @@ impl<S: Storage> World<S> {
             let props = &self.props[a.material as usize][body.material as usize];
             let k_n = if a.motion == Motion::ClumpMember { HertzMindlin.normal_stiffness(props, a.radius, overlap) } else { 0.0 };
             let (m, inertia) = inertial(a, cs, s, k_n);
+            if !m.is_finite() {
+                // A member of a held clump against geometry: nothing responds.
+                w.touching = false;
+                w.tangential = Vec3::zeros();
+                continue;
+            }
             let input = ContactInput {
                 normal: prox.normal,
                 overlap,
@@ -971,7 +993,8 @@ impl<S: Storage> World<S> {
             pa.torque += (xc - pos).cross(&out.force) + out.rolling_torque_i;
             let body = &mut bodies[sh.body as usize];
             body.force -= out.force;
-            body.torque += (xc - body.position).cross(&-out.force);
+            // The rolling-friction torque acts on the body too (equal and opposite).
+            body.torque += (xc - body.position).cross(&-out.force) - out.rolling_torque_i;
         }
         for b in bodies.iter_mut() {
             // Power the body delivers to the particles: −(F_r·v + τ_r·ω).

@@ -634,3 +634,45 @@ fn f2_rolling_friction_decelerates_at_five_sevenths_mu_r_g() {
     assert!(err < 0.05, "rolling deceleration off by {err}");
     assert!(slip.abs() < 1e-3 * v2, "sphere slips: {slip} m/s");
 }
+
+/// A sphere resting on the axis of a plate that spins about that axis: only the rolling
+/// friction acts (the plate's surface is still at the contact point). The torque the sphere
+/// gets (−μ_r F_n R along the spin) must come back on the plate as its reaction, so that
+/// particle and body together feel no net torque.
+#[test]
+fn f3_rolling_friction_torque_reaches_the_geometry() {
+    let (mu_r, spin) = (0.1, 10.0);
+    let mut w = world(1, 0, WorldConfig { dt: 1e-7, gravity: Vec3::zeros(), ..Default::default() });
+    let g = w.add_material(grain()).unwrap();
+    let s = w.add_material(steel()).unwrap();
+    w.set_interaction(g, s, interaction(0.5, 0.5, mu_r)).unwrap();
+    let body = w.add_geometry_body(GeometryBody::at(Vec3::zeros(), s)).unwrap();
+    w.add_shape(body, Shape::Plane { point: Vec3::zeros(), normal: Vec3::z() }).unwrap();
+    w.set_body_velocity(body, Vec3::zeros(), Vec3::new(0.0, 0.0, spin)).unwrap();
+    w.add_sphere(SphereDesc::new(Vec3::new(0.0, 0.0, R - 1e-6), R, g)).unwrap();
+    w.step().unwrap();
+    let (p, b) = (&w.particles()[0], &w.geometry_bodies()[0]);
+    let f_n = p.force.z;
+    let lever = R - 1e-6;
+    assert!(f_n > 0.0);
+    assert!(rel(p.torque.z, mu_r * f_n * lever) < 1e-9, "particle torque {} vs μ_r F_n R = {}", p.torque.z, mu_r * f_n * lever);
+    assert!((p.torque + b.torque).norm() <= 1e-12 * p.torque.norm(), "net torque {:?} + {:?}", p.torque, b.torque);
+}
+
+/// A member of a held clump pressed into a plane: nothing responds, so the contact is
+/// skipped, not evaluated with infinite masses (which made the dashpot ∞·0 = NaN).
+#[test]
+fn a_held_clump_on_a_plane_stays_finite() {
+    for motion in [Motion::Fixed, Motion::Prescribed] {
+        let mut w = world(2, 0, WorldConfig { dt: 1e-7, gravity: Vec3::zeros(), ..Default::default() });
+        let g = w.add_material(grain()).unwrap();
+        let s = w.add_material(steel()).unwrap();
+        let body = w.add_geometry_body(GeometryBody::at(Vec3::zeros(), s)).unwrap();
+        w.add_shape(body, Shape::Plane { point: Vec3::zeros(), normal: Vec3::z() }).unwrap();
+        let centres = [Vec3::new(0.0, 0.0, R - 1e-5), Vec3::new(1.5 * R, 0.0, R - 1e-5)];
+        w.add_clump(&centres, &[R, R], g, 0, ClumpMass::Density(RHO), motion).unwrap();
+        w.step_n(10).unwrap();
+        assert!(w.geometry_bodies()[0].force.norm() == 0.0, "{motion:?}: a held clump pushed the plane");
+        assert!(w.particles().iter().all(|p| p.position.iter().all(|x| x.is_finite())));
+    }
+}

@@ -190,3 +190,74 @@ fn i_two_sphere_clump_inertia_is_analytic() {
     // Centre of mass midway, on the line of centres.
     assert!((cl.position - Vec3::new(0.5 * R, 0.1, 0.0)).norm() < 1e-3 * R);
 }
+
+/// A free clump of `n` touching spheres in a row, with the members listed in `bonded` each
+/// bonded to a fixed sphere below it, set moving at 0.1 mm/s and stepped 20 000 times at
+/// `factor` of the reported bond stability limit (symplectic Euler, no damping). Returns the
+/// limit and the largest kinetic energy over the initial one (∞ if a step failed).
+fn bonded_clump(n: usize, bonded: &[usize], factor: f64) -> (f64, f64) {
+    let mut w = world(2 * n, n, WorldConfig { gravity: Vec3::zeros(), ..Default::default() });
+    let m = w.add_material(material(1e8, 0.3, 1000.0)).unwrap();
+    let c = w.add_bond_class(BondClass::elastic(1e8, 0.3)).unwrap();
+    let centres: Vec<Vec3> = (0..n).map(|k| Vec3::new(2.0 * R * k as f64, 0.0, 0.0)).collect();
+    w.add_clump(&centres, &vec![R; n], m, 0, ClumpMass::Density(1000.0), Motion::Free).unwrap();
+    for &k in bonded {
+        w.add_sphere(SphereDesc::new(centres[k] - Vec3::new(0.0, 0.0, 2.0 * R), R, m).motion(Motion::Fixed)).unwrap();
+    }
+    let list: Vec<(u32, u32, u16)> = bonded.iter().enumerate().map(|(q, &k)| (k as u32, (n + q) as u32, c)).collect();
+    w.add_bonds(&list).unwrap();
+    w.set_clump_velocity(0, Vec3::new(0.0, 0.0, 1e-4), Vec3::zeros()).unwrap();
+    let limit = w.stability_limit().bond;
+    w.set_dt(factor * limit).unwrap();
+    w.step().unwrap();
+    let ke0 = w.diagnostics().kinetic_energy;
+    let mut worst = 0.0f64;
+    for _ in 0..20_000 {
+        if w.step().is_err() {
+            return (limit, f64::INFINITY);
+        }
+        worst = worst.max(w.diagnostics().kinetic_energy);
+    }
+    (limit, worst / ke0)
+}
+
+/// The bonds of all members of a clump load one rigid body: in parallel they stiffen it N
+/// times, and a bond off the centre of mass also turns it. The reported limit must count
+/// both, so that 0.9 of it is stable (measured before: 0.9 of the old limit diverged for
+/// N = 2, 4, 10 and for a 3-, 5- or 9-sphere row bonded at one end). Undamped and elastic,
+/// the kinetic energy stays at its start level up to the spring's exchange with it.
+#[test]
+fn i3_a_clump_bonded_at_several_members_is_stable_at_its_limit() {
+    let single = bonded_clump(1, &[0], 0.9);
+    assert!(single.1 < 2.0, "one member: {single:?}");
+    for n in [2usize, 4, 10] {
+        let all: Vec<usize> = (0..n).collect();
+        let (limit, growth) = bonded_clump(n, &all, 0.9);
+        assert!(growth < 2.0, "{n} members bonded: kinetic energy grew {growth}× at 0.9 × {limit:e} s");
+        // N bonds in parallel on N times the mass: the limit cannot exceed one member's.
+        assert!(limit <= single.0 * (1.0 + 1e-12), "{n} members: limit {limit:e} above one member's {:e}", single.0);
+    }
+    for n in [3usize, 5, 9] {
+        let (limit, growth) = bonded_clump(n, &[n - 1], 0.9);
+        assert!(growth < 2.0, "{n}-sphere row bonded at its end: kinetic energy grew {growth}× at 0.9 × {limit:e} s");
+    }
+}
+
+/// A fixed particle or clump stays at rest: setting a velocity on it is refused (it would
+/// reach its contacts' damping and friction for a step before the integrator zeroes it).
+#[test]
+fn fixed_bodies_refuse_a_velocity() {
+    let mut w = world(3, 0, WorldConfig::default());
+    let m = w.add_material(material(1e8, 0.3, 1000.0)).unwrap();
+    let p = w.add_sphere(SphereDesc::new(Vec3::zeros(), R, m).motion(Motion::Fixed)).unwrap();
+    let (x, q) = (Vec3::new(0.0, 0.0, 1e-3), w.particles()[p as usize].orientation);
+    assert!(w.set_particle_kinematics(p, x, q, Vec3::new(1.0, 0.0, 0.0), Vec3::zeros()).is_err());
+    assert!(w.set_particle_kinematics(p, x, q, Vec3::zeros(), Vec3::new(0.0, 0.0, 1.0)).is_err());
+    assert_eq!(w.particles()[p as usize].position, Vec3::zeros(), "a refused call changed the pose");
+    w.set_particle_kinematics(p, x, q, Vec3::zeros(), Vec3::zeros()).unwrap();
+    assert_eq!(w.particles()[p as usize].position, x);
+    let c = w.add_clump(&[Vec3::new(0.1, 0.0, 0.0), Vec3::new(0.1 + 1.5 * R, 0.0, 0.0)], &[R, R], m, 0, ClumpMass::Density(1000.0), Motion::Fixed).unwrap();
+    assert!(w.set_clump_velocity(c, Vec3::new(0.0, 1.0, 0.0), Vec3::zeros()).is_err());
+    w.set_clump_velocity(c, Vec3::zeros(), Vec3::zeros()).unwrap();
+    assert!(w.particles().iter().all(|p| p.velocity == Vec3::zeros()));
+}

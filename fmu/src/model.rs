@@ -847,7 +847,8 @@ impl Model for MaizeLab {
         let bad = |m: &str| Failure::error(format!("corrupted model state: {m}"));
         let mut p = 0usize;
         let mut take = |n: usize| -> Result<&[u8], Failure> {
-            if p + n > bytes.len() {
+            // n comes from the bytes: compare it with what is left (p + n could wrap).
+            if n > bytes.len() - p {
                 return Err(bad("truncated"));
             }
             let s = &bytes[p..p + n];

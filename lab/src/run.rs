@@ -726,7 +726,7 @@ impl Run {
             return Err(LabError::Core(CoreError::BufferMismatch { what: "snapshot checksum mismatch (corrupted)" }));
         }
         let wn = u64::from_le_bytes(body[body.len() - 8..].try_into().unwrap_or([0; 8])) as usize;
-        if wn + extra + 8 != body.len() {
+        if wn.checked_add(extra + 8) != Some(body.len()) {
             return Err(LabError::Core(CoreError::BufferMismatch { what: "snapshot is of a run with other inputs/outputs" }));
         }
         self.world.load_state(&body[..wn])?;

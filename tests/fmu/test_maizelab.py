@@ -19,6 +19,7 @@ from fmpy.validation import validate_fmu
 
 SCENARIOS = pathlib.Path(__file__).resolve().parent / "scenarios"
 
+from fmpy.fmi1 import FMICallException  # noqa: E402
 from fmi_status import DISCARD, ERROR, FATAL, OK, WARNING, status_of  # noqa: E402,F401
 
 VERIFICATION = [
@@ -544,6 +545,38 @@ def test_corrupted_serialized_state_is_an_error(make, vr, md):
     assert inst.getReal([vr["probe_1"]]) == before
     inst.doStep(1e-4, 1e-4)
     inst.freeFMUstate(st)
+    inst.freeFMUstate(s)
+
+
+def test_a_huge_length_field_in_a_state_is_an_error_not_a_fatal(make, vr):
+    """Every 8-byte window of a serialized state set to a length near 2^64 (checksum fixed
+    up, so only the field is wrong): fmi2DeSerializeFMUstate or fmi2SetFMUstate refuse it
+    with fmi2Error at worst, never fmi2Fatal, and the instance still steps afterwards. A
+    length read from the bytes must not wrap round the bounds check."""
+    inst = make()
+    init(inst, vr, "hertz_impact")
+    inst.doStep(0.0, 1e-4)
+    s = inst.getFMUstate()
+    blob = bytearray(inst.serializeFMUstate(s))
+    refused = 0
+    for at in range(8, len(blob) - 16):
+        for huge in (0xFFFFFFFFFFFFFFFF, 0xFFFFFFFFFFFFFFF0):
+            bad = bytearray(blob)
+            bad[at:at + 8] = struct.pack("<Q", huge)
+            bad[-8:] = struct.pack("<Q", fnv1a(bad[:-8]))
+            try:
+                st, code = inst.deSerializeFMUstate(bytes(bad)), OK
+            except FMICallException as e:
+                st, code = None, e.status
+            assert code in (OK, ERROR), (at, code)
+            if st is not None:
+                code = status_of(inst.setFMUstate, st)
+                inst.freeFMUstate(st)
+                assert code in (OK, ERROR), (at, code)
+            refused += code == ERROR
+            assert status_of(inst.setFMUstate, s) == OK, at  # the instance is still usable
+    assert refused > 0
+    inst.doStep(1e-4, 1e-4)
     inst.freeFMUstate(s)
 
 

@@ -739,7 +739,8 @@ fn parse_state<M: Model>(b: &[u8]) -> Result<Parsed<'_>, String> {
     }
     let mut p = 8;
     let mut take = |n: usize| -> Result<&[u8], String> {
-        if p + n > body.len() {
+        // n comes from the bytes: compare it with what is left (p + n could wrap).
+        if n > body.len() - p {
             return Err(short());
         }
         let s = &body[p..p + n];
@@ -892,7 +893,8 @@ pub unsafe fn serialize_fmu_state<M: Model>(c: Component, state: FmuState, bytes
 }
 
 /// fmi2DeSerializeFMUstate: checks the magic, GUID, layout and checksum; a corrupted or
-/// foreign state → fmi2Error (and `*state` is left alone).
+/// foreign state → fmi2Error (and `*state` is left alone). `*state` is an output only
+/// (FMI 2.0, 2.1.8): whatever it holds on entry is not read, the copy is always new.
 pub unsafe fn deserialize_fmu_state<M: Model>(c: Component, bytes: *const Byte, size: usize, state: *mut FmuState) -> Status {
     call::<M>(c, "fmi2DeSerializeFMUstate", LIVE, |_| {
         if state.is_null() {
@@ -903,12 +905,7 @@ pub unsafe fn deserialize_fmu_state<M: Model>(c: Component, bytes: *const Byte, 
         }
         let data: &[u8] = if size == 0 { &[] } else { std::slice::from_raw_parts(bytes as *const u8, size) };
         parse_state::<M>(data).map_err(|e| Failure::error(format!("corrupted serialized state rejected: {e}")))?;
-        if let Some(b) = state_box(*state) {
-            b.bytes.clear();
-            b.bytes.extend_from_slice(data);
-        } else {
-            *state = Box::into_raw(Box::new(StateBox { magic: STATE_MAGIC, bytes: data.to_vec() })) as FmuState;
-        }
+        *state = Box::into_raw(Box::new(StateBox { magic: STATE_MAGIC, bytes: data.to_vec() })) as FmuState;
         Ok(Status::Ok)
     })
 }
