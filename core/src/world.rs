@@ -18,7 +18,7 @@ use crate::body::{union_mass_properties, Clump, ClumpMass, Motion, Particle, Sph
 use crate::bond::{self, breakage, kinematics, Bond, BondClass, BondStatus, BondStiffness, FailureMode, MAX_BOND_CLASSES};
 use crate::buffers::WorldBuffers;
 use crate::contact::hertz_mindlin::HertzMindlin;
-use crate::contact::{ClumpRestitution, ContactInput, ContactLaw, Pair, WallPair};
+use crate::contact::{ClumpRestitution, ContactInput, ContactLaw, MeshContacts, Pair, WallPair};
 use crate::detect::{self, CellGrid};
 use crate::diagnostics::Diagnostics;
 use crate::error::{check_finite, Error, Result, Store, TimeStepCriterion};
@@ -49,6 +49,8 @@ pub struct WorldConfig {
     pub check_time_step: bool,
     /// How clump impacts are damped: per member sphere (E.6, default) or as one body.
     pub clump_restitution: ClumpRestitution,
+    /// How a sphere's contacts with the triangles of one body count (merged by default).
+    pub mesh_contacts: MeshContacts,
 }
 
 impl Default for WorldConfig {
@@ -62,6 +64,7 @@ impl Default for WorldConfig {
             seed: 0,
             check_time_step: true,
             clump_restitution: ClumpRestitution::Spheres,
+            mesh_contacts: MeshContacts::Merged,
         }
     }
 }
@@ -946,18 +949,23 @@ impl<S: Storage> World<S> {
         let mut energy = 0.0;
         let mut power = 0.0;
         let mut touching = 0u32;
-        for w in self.wall_pairs.as_mut_slice() {
+        let merge = self.config.mesh_contacts == MeshContacts::Merged;
+        let walls = self.wall_pairs.as_mut_slice();
+        for k in 0..walls.len() {
+            let w = &walls[k];
             let i = w.particle as usize;
             let sh = &shapes[w.shape as usize];
             let a = &ps[i];
             let body = &bodies[sh.body as usize];
             let prox = proximity(&sh.shape, body, &a.position);
             let overlap = a.radius - prox.distance;
-            if overlap <= 0.0 {
+            if overlap <= 0.0 || (merge && shadowed_on_mesh(walls, shapes, bodies, k, a, &prox, overlap)) {
+                let w = &mut walls[k];
                 w.touching = false;
                 w.tangential = Vec3::zeros();
                 continue;
             }
+            let w = &mut walls[k];
             let xc = prox.point;
             let va = a.velocity + a.angular_velocity.cross(&(xc - a.position));
             let props = &self.props[a.material as usize][body.material as usize];
@@ -1497,6 +1505,55 @@ fn damp(f: &Vec3, v: &Vec3, iota: f64) -> Vec3 {
 /// Mass and rotational inertia a contact of normal stiffness `k_n` on this particle moves
 /// (scaled); infinite when held. A clump member's contact gets the share k_n / ΣS_n of the
 /// clump's mass (ΣS_n: all its members' contacts this step, `clump_contact_stiffness`).
+/// True when the triangle contact `k` (particle `a`, closest point `prox`, overlap `overlap`)
+/// is the same touch as a deeper one on another triangle of the same body: its closest
+/// point lies on that triangle (a shared edge or vertex). Each triangle is a shape of its
+/// own, so without this a sphere on the diagonal of a split face, or over a face near an
+/// edge it shares, would be pushed once per triangle (twice the force on a shared edge).
+/// A contact of the same sphere elsewhere on the body (a concave corner's second face) has
+/// its closest point off the deeper triangle and stays. Equal depths: the lower index wins.
+/// The wall pairs are sorted by particle, so its candidates are the neighbours of `k`.
+#[inline]
+fn shadowed_on_mesh(walls: &[WallPair], shapes: &[ShapeEntry], bodies: &[GeometryBody], k: usize, a: &Particle, prox: &crate::geometry::Proximity, overlap: f64) -> bool {
+    let sh = &shapes[walls[k].shape as usize];
+    if !matches!(sh.shape, Shape::Triangle { .. }) {
+        return false;
+    }
+    let particle = walls[k].particle;
+    let tol = 1e-9 * a.radius;
+    let check = |q: usize| -> Option<bool> {
+        let w = &walls[q];
+        if w.particle != particle {
+            return None;
+        }
+        let other = &shapes[w.shape as usize];
+        if other.body != sh.body || !matches!(other.shape, Shape::Triangle { .. }) {
+            return Some(false);
+        }
+        let body = &bodies[other.body as usize];
+        let depth = a.radius - proximity(&other.shape, body, &a.position).distance;
+        let deeper = depth > overlap || (depth == overlap && q < k);
+        Some(deeper && depth > 0.0 && proximity(&other.shape, body, &prox.point).distance <= tol)
+    };
+    let mut q = k;
+    while q > 0 {
+        q -= 1;
+        match check(q) {
+            None => break,
+            Some(true) => return true,
+            Some(false) => {}
+        }
+    }
+    for q in k + 1..walls.len() {
+        match check(q) {
+            None => break,
+            Some(true) => return true,
+            Some(false) => {}
+        }
+    }
+    false
+}
+
 /// With the whole mass at each, N contacts at once would damp √N times a single one of the
 /// same total stiffness, and a clump landing on several members would rebound lower than e
 /// (the EC radial drops).

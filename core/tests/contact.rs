@@ -676,3 +676,80 @@ fn a_held_clump_on_a_plane_stays_finite() {
         assert!(w.particles().iter().all(|p| p.position.iter().all(|x| x.is_finite())));
     }
 }
+
+/// A sphere pressed 10 µm into a flat square made of two triangles feels the force of a
+/// plane on a face, on the shared diagonal and just off it, straight up, and it is one
+/// contact at the shared corner too. Before the contacts of one body were merged the diagonal gave twice the force
+/// (1.832 N against 0.916 N) and 0.1 mm off it 1.764 N.
+#[test]
+fn e5_a_split_flat_face_pushes_like_a_plane() {
+    let overlap = 1e-5;
+    let force_at = |x: f64, y: f64, mesh: bool| -> (f64, Vec3, u32) {
+        let mut w = world(1, 0, WorldConfig { dt: 1e-8, gravity: Vec3::zeros(), ..Default::default() });
+        let g = w.add_material(grain()).unwrap();
+        let s = w.add_material(steel()).unwrap();
+        let body = w.add_geometry_body(GeometryBody::at(Vec3::zeros(), s)).unwrap();
+        if mesh {
+            let h = 0.02;
+            let v = [Vec3::new(-h, -h, 0.0), Vec3::new(h, -h, 0.0), Vec3::new(h, h, 0.0), Vec3::new(-h, h, 0.0)];
+            w.add_shape(body, Shape::Triangle { vertices: [v[0], v[1], v[2]] }).unwrap();
+            w.add_shape(body, Shape::Triangle { vertices: [v[0], v[2], v[3]] }).unwrap();
+        } else {
+            w.add_shape(body, Shape::Plane { point: Vec3::zeros(), normal: Vec3::z() }).unwrap();
+        }
+        w.add_sphere(SphereDesc::new(Vec3::new(x, y, R - overlap), R, g)).unwrap();
+        w.step().unwrap();
+        (w.particles()[0].force.z, w.particles()[0].force, w.diagnostics().geometry_contacts)
+    };
+    let (plane, _, _) = force_at(0.005, -0.005, false);
+    assert!(rel(plane, 0.916) < 2e-3, "plane force {plane} (0.916 N expected)");
+    for (x, y, what) in [(0.005, -0.005, "face"), (0.0, 0.0, "diagonal"), (0.004, 0.004, "diagonal"), (0.0041, 0.004, "0.1 mm off the diagonal"), (0.02, 0.02, "shared corner")] {
+        let (f, v, n) = force_at(x, y, true);
+        let want = if what == "shared corner" { f } else { plane };
+        assert_eq!(n, 1, "{what}: {n} contacts");
+        assert!(rel(f, want) < 1e-9, "{what}: {f} N vs the plane's {plane} N");
+        assert!(v.x.abs() + v.y.abs() < 1e-9 * f.abs() || what == "shared corner", "{what}: sideways push {v:?}");
+    }
+}
+
+/// A box's convex edge: a sphere over the top face near the edge feels the top face only
+/// (the side triangle's closest point is on the shared edge, and shallower); a sphere on
+/// the edge itself is one contact. A concave corner (two faces meeting inwards) keeps both
+/// faces' contacts.
+#[test]
+fn e6_mesh_edges_and_corners_count_once_concave_corners_twice() {
+    let overlap = 1e-5;
+    let run = |tris: &[[Vec3; 3]], x: Vec3| -> (Vec3, u32) {
+        let mut w = world(1, 0, WorldConfig { dt: 1e-8, gravity: Vec3::zeros(), ..Default::default() });
+        let g = w.add_material(grain()).unwrap();
+        let s = w.add_material(steel()).unwrap();
+        let body = w.add_geometry_body(GeometryBody::at(Vec3::zeros(), s)).unwrap();
+        for t in tris {
+            w.add_shape(body, Shape::Triangle { vertices: *t }).unwrap();
+        }
+        w.add_sphere(SphereDesc::new(x, R, g)).unwrap();
+        w.step().unwrap();
+        (w.particles()[0].force, w.diagnostics().geometry_contacts)
+    };
+    let h = 0.02;
+    // Top face z = 0 (x ≤ 0) and side face x = 0 (z ≤ 0), meeting at the edge x = z = 0;
+    // 0.1 mm from the edge the side triangle still overlaps the sphere (by 9 µm).
+    let top = [[Vec3::new(-h, -h, 0.0), Vec3::new(0.0, -h, 0.0), Vec3::new(0.0, h, 0.0)], [Vec3::new(-h, -h, 0.0), Vec3::new(0.0, h, 0.0), Vec3::new(-h, h, 0.0)]];
+    let side = [[Vec3::new(0.0, -h, 0.0), Vec3::new(0.0, -h, -h), Vec3::new(0.0, h, -h)], [Vec3::new(0.0, -h, 0.0), Vec3::new(0.0, h, -h), Vec3::new(0.0, h, 0.0)]];
+    let boxed: Vec<[Vec3; 3]> = top.iter().chain(side.iter()).copied().collect();
+    let (alone, _) = run(&top, Vec3::new(-1e-4, 0.003, R - overlap));
+    let (near_edge, n) = run(&boxed, Vec3::new(-1e-4, 0.003, R - overlap));
+    assert_eq!(n, 1, "over the top face near the edge: {n} contacts");
+    assert!((near_edge - alone).norm() <= 1e-9 * alone.norm(), "{near_edge:?} vs the top face alone {alone:?}");
+    let d = (R - overlap) / 2f64.sqrt();
+    let (on_edge, n) = run(&boxed, Vec3::new(d, 0.003, d));
+    assert_eq!(n, 1, "on the convex edge: {n} contacts");
+    assert!((on_edge.x - on_edge.z).abs() <= 1e-9 * on_edge.norm() && on_edge.x > 0.0, "edge push along the bisector: {on_edge:?}");
+    // Concave: floor z = 0 and a wall x = 0 rising above it (x ≥ 0 side is free).
+    let floor = [[Vec3::new(0.0, -h, 0.0), Vec3::new(h, -h, 0.0), Vec3::new(h, h, 0.0)], [Vec3::new(0.0, -h, 0.0), Vec3::new(h, h, 0.0), Vec3::new(0.0, h, 0.0)]];
+    let wall = [[Vec3::new(0.0, -h, 0.0), Vec3::new(0.0, h, h), Vec3::new(0.0, -h, h)], [Vec3::new(0.0, -h, 0.0), Vec3::new(0.0, h, 0.0), Vec3::new(0.0, h, h)]];
+    let corner: Vec<[Vec3; 3]> = floor.iter().chain(wall.iter()).copied().collect();
+    let (both, n) = run(&corner, Vec3::new(R - overlap, 0.003, R - overlap));
+    assert_eq!(n, 2, "in a concave corner: {n} contacts");
+    assert!(rel(both.x, both.z) < 1e-9 && both.x > 0.0, "{both:?}");
+}

@@ -6,7 +6,7 @@ use std::path::Path;
 
 use maizedem_core::math::{quat_from_rotation_vector, rotation_vector};
 use maizedem_core::{
-    BondClass, Capacity, ClumpMass, ClumpRestitution, Error as CoreError, GeometryBody, Integrator, Interaction, LawKind, Material, Owned,
+    BondClass, Capacity, ClumpMass, ClumpRestitution, Error as CoreError, MeshContacts, GeometryBody, Integrator, Interaction, LawKind, Material, Owned,
     PlasticParams, Quat, Shape, SphereDesc, Store, Vec3, World, WorldBuffers, WorldConfig,
 };
 
@@ -271,6 +271,7 @@ impl Run {
             seed: n.seed,
             check_time_step: true,
             clump_restitution: clump_restitution(&n.clump_restitution),
+            mesh_contacts: if n.mesh_contacts == "per_triangle" { MeshContacts::PerTriangle } else { MeshContacts::Merged },
         };
         let mut w = World::new(WorldBuffers::with_capacity(cap), config)?;
         let mut names = Names {

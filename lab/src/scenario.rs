@@ -115,6 +115,15 @@ pub struct Numerics {
     /// "body" (the clump's restitution as one body, core `ClumpRestitution::Body`).
     #[serde(default = "default_clump_restitution")]
     pub clump_restitution: String,
+    /// How a sphere's contacts with a mesh's triangles count: "merged" (default; a touch
+    /// shared by triangles of one body counts once) or "per_triangle" (each triangle on its
+    /// own, the engine before 2026-12-19; core `MeshContacts`).
+    #[serde(default = "default_mesh_contacts")]
+    pub mesh_contacts: String,
+}
+
+fn default_mesh_contacts() -> String {
+    "merged".into()
 }
 
 fn default_clump_restitution() -> String {
@@ -142,6 +151,7 @@ impl Default for Numerics {
             skin: 0.0,
             seed: 0,
             clump_restitution: default_clump_restitution(),
+            mesh_contacts: default_mesh_contacts(),
         }
     }
 }
@@ -1024,6 +1034,9 @@ impl Scenario {
         }
         if !matches!(f.numerics.integrator.as_str(), "symplectic_euler" | "explicit_euler") {
             return bad(format!("numerics.integrator '{}' is not symplectic_euler or explicit_euler", f.numerics.integrator));
+        }
+        if !matches!(f.numerics.mesh_contacts.as_str(), "merged" | "per_triangle") {
+            return bad(format!("numerics.mesh_contacts '{}' is not merged or per_triangle", f.numerics.mesh_contacts));
         }
         if !matches!(f.numerics.clump_restitution.as_str(), "spheres" | "body") {
             return bad(format!("numerics.clump_restitution '{}' is not spheres or body", f.numerics.clump_restitution));

@@ -773,7 +773,12 @@ def rewrite_ec(path, ec, command, ear_body=False):
     text = path.read_text()
     if ear_body:
         parsed = tomllib.loads(text)
-        lines = model_lines(parsed.get("model", {}).get("section_b_pith", False), True)
+        model = parsed.get("model", {})
+        lines = model_lines(model.get("section_b_pith", False), True)
+        # The rest of the set stays, and with it how its mesh contacts were counted.
+        if model.get("mesh_contacts_per_triangle"):
+            lines[-1:-1] = ["mesh_contacts_per_triangle = true"] + \
+                ([f"mesh_contacts_note = {fmt(model['mesh_contacts_note'])}"] if "mesh_contacts_note" in model else [])
         if "model" in parsed:
             text = replace_tables(text, ["model"], lines)
         else:

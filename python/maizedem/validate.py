@@ -322,7 +322,9 @@ def model_effects(set_name):
     with open(path, "rb") as f:
         t = tomllib.load(f)
     out = [{"section_b_pith": "Section B pith (data/plant.toml [structure.section_B_pith])",
-            "ear_body_restitution": "the ear's restitution as one body (EC, ED; core ClumpRestitution::Body)"}.get(k, k)
+            "ear_body_restitution": "the ear's restitution as one body (EC, ED; core ClumpRestitution::Body)",
+            "mesh_contacts_per_triangle": "mesh contacts counted per triangle, as the set was fitted (not a plant effect: "
+                                          "the engine before 2026-12-19, docs/scenarios.md)"}.get(k, k)
            for k, v in t.get("model", {}).items() if v is True]
     fits = {p: f for p in range(1, 11) if "skin_yield_strain" in (f := t.get("fit", {}).get(f"IN-{p}", {}))}
     if fits:

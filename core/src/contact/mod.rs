@@ -99,6 +99,20 @@ pub enum ClumpRestitution {
     Body,
 }
 
+/// How a sphere's contacts with the triangles of one geometry body count.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum MeshContacts {
+    /// One touch is one contact: a triangle contact whose closest point lies on a triangle
+    /// of the same body that the sphere overlaps more deeply (a shared edge or vertex) is
+    /// dropped, so a split flat face pushes like a plane.
+    #[default]
+    Merged,
+    /// Every overlapping triangle is a contact of its own: up to twice the force on a shared
+    /// edge, more at a shared vertex. What the engine did before 2026-12-19; kept for the
+    /// parameter sets fitted with it.
+    PerTriangle,
+}
+
 /// What a contact law returns.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct ContactOutput {

@@ -93,7 +93,7 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
         o.set
     );
     let mut f = seg.scenario_file(Meta { name, description, duration, tool: Some("tool".into()), tool_axis: Some([0.0, 0.0, -1.0]) });
-    f.numerics = Numerics { dt: 0.0, dt_safety: DT_SAFETY, gravity: [0.0; 3], density_scale: o.mass, seed: o.seed, ..Numerics::default() };
+    f.numerics = Numerics { dt: 0.0, dt_safety: DT_SAFETY, gravity: [0.0; 3], density_scale: o.mass, seed: o.seed, mesh_contacts: set.mesh_contacts().into(), ..Numerics::default() };
     f.geometry = vec![GeometryDef {
         name: "tool".into(),
         material: steel.name.clone(),

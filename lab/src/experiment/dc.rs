@@ -237,7 +237,7 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
         o.set
     );
     let mut f = seg.scenario_file(Meta { name, description, duration, tool: Some("blade".into()), tool_axis: Some([0.0, 0.0, -1.0]) });
-    f.numerics = Numerics { dt: 0.0, dt_safety: DT_SAFETY, gravity: [0.0; 3], density_scale: o.mass, seed: o.seed, ..Numerics::default() };
+    f.numerics = Numerics { dt: 0.0, dt_safety: DT_SAFETY, gravity: [0.0; 3], density_scale: o.mass, seed: o.seed, mesh_contacts: set.mesh_contacts().into(), ..Numerics::default() };
     f.geometry = vec![
         GeometryDef { name: "blade".into(), material: steel.name.clone(), position: [x_c, 0.0, z0], velocity: [0.0, 0.0, -speed], angular_velocity: [0.0; 3], shapes: blade.shapes(width) },
         GeometryDef { name: "supports".into(), material: steel.name.clone(), position: [0.0; 3], velocity: [0.0; 3], angular_velocity: [0.0; 3], shapes: supports(x_c, half_gap, -r_out) },
@@ -273,14 +273,18 @@ mod tests {
         assert!(free.spheres.len() > f.spheres.len());
     }
 
-    /// A sphere pressed onto the shared edge of two triangles touches both: two contacts,
-    /// each with the full overlap (the mesh does not merge them).
+    /// A sphere pressed onto the shared edge of two triangles is one touch: one contact
+    /// (core `shadowed_on_mesh`; before, each triangle pushed with the full overlap).
     #[test]
-    fn shared_mesh_edge_gives_two_contacts() {
-        let text = r#"
+    fn shared_mesh_edge_gives_one_contact() {
+        let text = |mesh_contacts: &str| {
+            format!(
+                r#"
 [scenario]
 name = "edge"
 duration = 1e-5
+[numerics]
+mesh_contacts = "{mesh_contacts}"
 [[material]]
 name = "m"
 youngs_modulus = 1e8
@@ -293,12 +297,23 @@ material = "m"
 [[geometry]]
 name = "g"
 material = "m"
-shapes = [{ mesh = { vertices = [[-0.01, -0.01, 0.0], [0.01, -0.01, 0.0], [0.01, 0.01, 0.0], [-0.01, 0.01, 0.0]], triangles = [[0, 1, 2], [0, 2, 3]] } }]
-"#;
-        let s = Scenario::from_toml_str(text).unwrap();
-        let mut run = s.build().unwrap();
-        run.step(1).unwrap();
-        let k = run.output_index("geometry_contacts").unwrap();
-        assert_eq!(run.output(k).unwrap(), 2.0, "sphere on the diagonal of a split square");
+shapes = [{{ mesh = {{ vertices = [[-0.01, -0.01, 0.0], [0.01, -0.01, 0.0], [0.01, 0.01, 0.0], [-0.01, 0.01, 0.0]], triangles = [[0, 1, 2], [0, 2, 3]] }} }}]
+"#
+            )
+        };
+        for (mode, want) in [("merged", 1.0), ("per_triangle", 2.0)] {
+            let s = Scenario::from_toml_str(&text(mode)).unwrap();
+            let mut run = s.build().unwrap();
+            run.step(1).unwrap();
+            let k = run.output_index("geometry_contacts").unwrap();
+            assert_eq!(run.output(k).unwrap(), want, "{mode}: sphere on the diagonal of a split square");
+        }
+        assert!(Scenario::from_toml_str(&text("twice")).is_err(), "an unknown mesh_contacts passed");
+        // The calibrated set was fitted with per-triangle contacts and says so; the thesis's
+        // sets count a touch once.
+        for (q, want) in [("", "per_triangle"), ("set=reference", "merged"), ("set=calibrated-thesis", "merged")] {
+            assert_eq!(build(&Options::parse(q).unwrap()).unwrap().numerics.mesh_contacts, want, "DC {q}");
+            assert_eq!(super::super::ed::build(&Options::parse(q).unwrap()).unwrap().numerics.mesh_contacts, want, "ED {q}");
+        }
     }
 }

@@ -77,6 +77,7 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
             gravity: [0.0, 0.0, -g],
             density_scale: o.mass,
             clump_restitution,
+            mesh_contacts: set.mesh_contacts().into(),
             ..Numerics::default()
         },
         capacity: Default::default(),

@@ -402,6 +402,7 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
             density_scale: o.mass,
             seed: o.seed,
             clump_restitution,
+            mesh_contacts: set.mesh_contacts().into(),
             ..Numerics::default()
         },
         capacity: Default::default(),

@@ -127,7 +127,7 @@ impl Common {
     /// Numerics: dt = `dt_safety` × the stability limit, symplectic Euler, no gravity (5.3:
     /// only the tool loads the specimen), density scale = `mass`.
     pub fn numerics(&self, o: &Options, dt_safety: f64) -> Numerics {
-        Numerics { dt: 0.0, dt_safety, integrator: "symplectic_euler".into(), gravity: [0.0; 3], density_scale: o.mass, skin: 0.0, seed: o.seed, ..Numerics::default() }
+        Numerics { dt: 0.0, dt_safety, integrator: "symplectic_euler".into(), gravity: [0.0; 3], density_scale: o.mass, skin: 0.0, seed: o.seed, mesh_contacts: self.set.mesh_contacts().into(), ..Numerics::default() }
     }
 }
 

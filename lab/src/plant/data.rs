@@ -333,6 +333,11 @@ struct ModelRaw {
     #[serde(default)]
     ear_body_restitution: bool,
     #[serde(default)]
+    mesh_contacts_per_triangle: bool,
+    #[serde(default)]
+    #[allow(dead_code)]
+    mesh_contacts_note: Option<String>,
+    #[serde(default)]
     #[allow(dead_code)]
     source: Option<String>,
 }
@@ -561,6 +566,17 @@ impl ParameterSet {
     /// in the thesis's sets, whose E.6 damps each of its spheres' contacts on its own).
     pub fn ear_body_restitution(&self) -> bool {
         self.file.model.ear_body_restitution
+    }
+
+    /// The scenario's `numerics.mesh_contacts` for this set: "per_triangle" when it was fitted
+    /// with every triangle as a contact of its own (`[model] mesh_contacts_per_triangle`),
+    /// else "merged".
+    pub fn mesh_contacts(&self) -> &'static str {
+        if self.file.model.mesh_contacts_per_triangle {
+            "per_triangle"
+        } else {
+            "merged"
+        }
     }
 
     /// The plant this set describes: data/plant.toml, with the Section B pith if the set
