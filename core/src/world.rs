@@ -1502,9 +1502,6 @@ fn damp(f: &Vec3, v: &Vec3, iota: f64) -> Vec3 {
     Vec3::new(c(f.x, v.x), c(f.y, v.y), c(f.z, v.z))
 }
 
-/// Mass and rotational inertia a contact of normal stiffness `k_n` on this particle moves
-/// (scaled); infinite when held. A clump member's contact gets the share k_n / ΣS_n of the
-/// clump's mass (ΣS_n: all its members' contacts this step, `clump_contact_stiffness`).
 /// True when the triangle contact `k` (particle `a`, closest point `prox`, overlap `overlap`)
 /// is the same touch as a deeper one on another triangle of the same body: its closest
 /// point lies on that triangle (a shared edge or vertex). Each triangle is a shape of its
@@ -1554,6 +1551,9 @@ fn shadowed_on_mesh(walls: &[WallPair], shapes: &[ShapeEntry], bodies: &[Geometr
     false
 }
 
+/// Mass and rotational inertia a contact of normal stiffness `k_n` on this particle moves
+/// (scaled); infinite when held. A clump member's contact gets the share k_n / ΣS_n of the
+/// clump's mass (ΣS_n: all its members' contacts this step, `clump_contact_stiffness`).
 /// With the whole mass at each, N contacts at once would damp √N times a single one of the
 /// same total stiffness, and a clump landing on several members would rebound lower than e
 /// (the EC radial drops).
