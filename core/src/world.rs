@@ -1517,38 +1517,19 @@ fn shadowed_on_mesh(walls: &[WallPair], shapes: &[ShapeEntry], bodies: &[Geometr
         return false;
     }
     let particle = walls[k].particle;
+    let first = walls[..k].iter().rposition(|w| w.particle != particle).map_or(0, |q| q + 1);
+    let end = walls[k + 1..].iter().position(|w| w.particle != particle).map_or(walls.len(), |q| k + 1 + q);
     let tol = 1e-9 * a.radius;
-    let check = |q: usize| -> Option<bool> {
-        let w = &walls[q];
-        if w.particle != particle {
-            return None;
-        }
-        let other = &shapes[w.shape as usize];
+    (first..end).filter(|&q| q != k).any(|q| {
+        let other = &shapes[walls[q].shape as usize];
         if other.body != sh.body || !matches!(other.shape, Shape::Triangle { .. }) {
-            return Some(false);
+            return false;
         }
         let body = &bodies[other.body as usize];
         let depth = a.radius - proximity(&other.shape, body, &a.position).distance;
         let deeper = depth > overlap || (depth == overlap && q < k);
-        Some(deeper && depth > 0.0 && proximity(&other.shape, body, &prox.point).distance <= tol)
-    };
-    let mut q = k;
-    while q > 0 {
-        q -= 1;
-        match check(q) {
-            None => break,
-            Some(true) => return true,
-            Some(false) => {}
-        }
-    }
-    for q in k + 1..walls.len() {
-        match check(q) {
-            None => break,
-            Some(true) => return true,
-            Some(false) => {}
-        }
-    }
-    false
+        deeper && depth > 0.0 && proximity(&other.shape, body, &prox.point).distance <= tol
+    })
 }
 
 /// Mass and rotational inertia a contact of normal stiffness `k_n` on this particle moves

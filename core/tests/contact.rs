@@ -703,13 +703,15 @@ fn e5_a_split_flat_face_pushes_like_a_plane() {
     };
     let (plane, _, _) = force_at(0.005, -0.005, false);
     assert!(rel(plane, 0.916) < 2e-3, "plane force {plane} (0.916 N expected)");
-    for (x, y, what) in [(0.005, -0.005, "face"), (0.0, 0.0, "diagonal"), (0.004, 0.004, "diagonal"), (0.0041, 0.004, "0.1 mm off the diagonal"), (0.02, 0.02, "shared corner")] {
+    for (x, y, what) in [(0.005, -0.005, "face"), (0.0, 0.0, "diagonal"), (0.004, 0.004, "diagonal"), (0.0041, 0.004, "0.1 mm off the diagonal")] {
         let (f, v, n) = force_at(x, y, true);
-        let want = if what == "shared corner" { f } else { plane };
         assert_eq!(n, 1, "{what}: {n} contacts");
-        assert!(rel(f, want) < 1e-9, "{what}: {f} N vs the plane's {plane} N");
-        assert!(v.x.abs() + v.y.abs() < 1e-9 * f.abs() || what == "shared corner", "{what}: sideways push {v:?}");
+        assert!(rel(f, plane) < 1e-9, "{what}: {f} N vs the plane's {plane} N");
+        assert!(v.x.abs() + v.y.abs() < 1e-9 * f.abs(), "{what}: sideways push {v:?}");
     }
+    // The corner overhangs the square, so only the count is the plane's.
+    let (_, _, n) = force_at(0.02, 0.02, true);
+    assert_eq!(n, 1, "shared corner: {n} contacts");
 }
 
 /// A box's convex edge: a sphere over the top face near the edge feels the top face only
