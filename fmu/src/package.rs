@@ -93,7 +93,9 @@ VTK.</p>
 fmi2DeSerializeFMUstate are supported: the state holds the parameters, the inputs, the time, the mode and the whole
 engine state, so a restored instance continues bit-identically (also in another instance or process). The serialized
 form starts with <code>MZFMUST1</code>, carries the GUID and ends with an FNV-1a-64 checksum; a corrupted or foreign
-state is rejected with fmi2Error.</p>
+state is rejected with fmi2Error. A state object belongs to the instance that made it (by fmi2GetFMUstate or
+fmi2DeSerializeFMUstate): another instance answers it with fmi2Error, and it moves to another instance by
+serializing it. fmi2FreeInstance frees the instance's states that were not freed with fmi2FreeFMUstate.</p>
 "#;
 
 fn documentation() -> String {

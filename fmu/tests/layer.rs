@@ -163,6 +163,39 @@ fn fmu_state_object_is_reused_and_freed_to_null() {
 }
 
 #[test]
+fn a_state_is_its_instances_own_and_a_freed_one_is_refused() {
+    let cb = callbacks();
+    unsafe {
+        let a = initialised(&cb, "owner");
+        let b = initialised(&cb, "other");
+        let mut s: FmuState = std::ptr::null_mut();
+        assert_eq!(fmi2GetFMUstate(a, &mut s), Status::Ok);
+        // another instance's state: refused by every function that takes one, never read
+        assert_eq!(fmi2SetFMUstate(b, s), Status::Error);
+        assert!(logged(&["fmi2SetFMUstate", "not a state of this instance", "fmi2DeSerializeFMUstate"]));
+        assert_eq!(fmi2Reset(b), Status::Ok);
+        let mut size = 0usize;
+        assert_eq!(fmi2SerializedFMUstateSize(b, s, &mut size), Status::Error);
+        assert_eq!(fmi2Reset(b), Status::Ok);
+        let mut other_s = s;
+        assert_eq!(fmi2FreeFMUstate(b, &mut other_s), Status::Error);
+        assert_eq!(other_s, s, "a refused free leaves *FMUstate alone");
+        assert_eq!(fmi2Reset(b), Status::Ok);
+        assert_eq!(fmi2GetFMUstate(b, &mut other_s), Status::Error);
+        // the owner still has it
+        assert_eq!(fmi2SerializedFMUstateSize(a, s, &mut size), Status::Ok);
+        assert!(size > 0);
+        assert_eq!(fmi2SetFMUstate(a, s), Status::Ok);
+        let freed = s;
+        assert_eq!(fmi2FreeFMUstate(a, &mut s), Status::Ok);
+        // a freed state is no longer one (its memory is not read)
+        assert_eq!(fmi2SetFMUstate(a, freed), Status::Error);
+        fmi2FreeInstance(a);
+        fmi2FreeInstance(b);
+    }
+}
+
+#[test]
 fn percent_signs_in_messages_are_escaped_for_printf_loggers() {
     let cb = callbacks();
     unsafe {

@@ -2,6 +2,8 @@
 //! made on this thread while the exported fmi2 functions (called directly through the rlib)
 //! step instantiated, initialised MaizeLab instances. VTK output (`vtk_path`) allocates and
 //! does file I/O by design; with `vtk_path` empty (the default, or set to "") nothing does.
+//! The same allocator keeps the bytes live on this thread, for the test that fmi2FreeInstance
+//! frees what the interface allocated.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -9,7 +11,7 @@ use std::ffi::{c_char, c_void, CString};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use maizedem_fmu::fmi2::spec::Model;
-use maizedem_fmu::fmi2::types::{CallbackFunctions, CallbackLogger, Status, CO_SIMULATION, FALSE, TRUE};
+use maizedem_fmu::fmi2::types::{Byte, CallbackFunctions, CallbackLogger, Status, CO_SIMULATION, FALSE, TRUE};
 use maizedem_fmu::*;
 
 struct Counting;
@@ -17,27 +19,31 @@ struct Counting;
 thread_local! {
     static COUNTING: Cell<bool> = const { Cell::new(false) };
     static COUNT: Cell<usize> = const { Cell::new(0) };
+    /// Bytes allocated minus bytes freed on this thread.
+    static LIVE_BYTES: Cell<isize> = const { Cell::new(0) };
 }
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        note();
+        note(l.size() as isize);
         System.alloc(l)
     }
     unsafe fn alloc_zeroed(&self, l: Layout) -> *mut u8 {
-        note();
+        note(l.size() as isize);
         System.alloc_zeroed(l)
     }
     unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        note();
+        note(n as isize - l.size() as isize);
         System.realloc(p, l, n)
     }
     unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        let _ = LIVE_BYTES.try_with(|b| b.set(b.get() - l.size() as isize));
         System.dealloc(p, l)
     }
 }
 
-fn note() {
+fn note(bytes: isize) {
+    let _ = LIVE_BYTES.try_with(|b| b.set(b.get() + bytes));
     let _ = COUNTING.try_with(|c| {
         if c.get() {
             let _ = COUNT.try_with(|n| n.set(n.get() + 1));
@@ -148,4 +154,46 @@ fn do_step_does_not_allocate_even_with_every_log_category_on() {
 fn the_counter_counts() {
     let (_, n) = allocations(|| vec![1u8; 16]);
     assert!(n >= 1);
+}
+
+/// Instantiate and initialise `scenario`, take two FMU states and deserialize a third, then
+/// free the instance without freeing any of them: what the importer forgot, the FMU frees
+/// (FMI 2.0, 2.1.5). Returns the state's size in bytes.
+unsafe fn instance_with_states_left_behind(scenario: &str) -> usize {
+    let cb = callbacks();
+    let name = CString::new("leak-test").unwrap();
+    let guid = CString::new(MaizeLab::guid()).unwrap();
+    let c = fmi2Instantiate(name.as_ptr(), CO_SIMULATION, guid.as_ptr(), std::ptr::null(), &cb, FALSE, FALSE);
+    assert!(!c.is_null());
+    let sc = CString::new(scenario).unwrap();
+    assert_eq!(fmi2SetString(c, [0u32].as_ptr(), 1, [sc.as_ptr()].as_ptr()), Status::Ok);
+    assert_eq!(fmi2SetupExperiment(c, FALSE, 0.0, 0.0, FALSE, 0.0), Status::Ok);
+    assert_eq!(fmi2EnterInitializationMode(c), Status::Ok);
+    assert_eq!(fmi2ExitInitializationMode(c), Status::Ok);
+    assert_eq!(fmi2DoStep(c, 0.0, 1e-4, TRUE), Status::Ok);
+    let (mut a, mut b, mut d) = (std::ptr::null_mut(), std::ptr::null_mut(), std::ptr::null_mut());
+    assert_eq!(fmi2GetFMUstate(c, &mut a), Status::Ok);
+    assert_eq!(fmi2GetFMUstate(c, &mut b), Status::Ok);
+    let mut size = 0usize;
+    assert_eq!(fmi2SerializedFMUstateSize(c, a, &mut size), Status::Ok);
+    let mut buf = vec![0 as Byte; size];
+    assert_eq!(fmi2SerializeFMUstate(c, a, buf.as_mut_ptr(), size), Status::Ok);
+    assert_eq!(fmi2DeSerializeFMUstate(c, buf.as_ptr(), size, &mut d), Status::Ok);
+    drop(buf);
+    fmi2FreeInstance(c);
+    size
+}
+
+#[test]
+fn free_instance_frees_the_fmu_states_the_importer_did_not() {
+    unsafe {
+        // once first: whatever is initialised lazily (the GUID, the scenario tables) stays
+        instance_with_states_left_behind("hertz_impact");
+        let before = LIVE_BYTES.with(|b| b.get());
+        let size = instance_with_states_left_behind("hertz_impact");
+        let after = LIVE_BYTES.with(|b| b.get());
+        assert!(size > 100, "a state of {size} bytes");
+        // three states of `size` bytes each would be left behind by an FMU that leaked them
+        assert_eq!(after - before, 0, "{} bytes still live after fmi2FreeInstance (a state is {size} bytes)", after - before);
+    }
 }

@@ -27,7 +27,6 @@ use super::spec::{Causality, Failure, Initial, Mode, Model, VarType, Variability
 use super::types::*;
 
 const MAGIC: u64 = 0x4d41_495a_4546_4d55; // "MAIZEFMU"
-const STATE_MAGIC: u64 = 0x4d5a_5354_4154_4531; // heap FMU state object
 /// First bytes of a serialized FMU state.
 pub const SERIAL_MAGIC: &[u8; 8] = b"MZFMUST1";
 
@@ -45,11 +44,15 @@ pub struct Instance<M: Model> {
     time: f64,
     last_successful_time: f64,
     last_step_status: Status,
+    /// The state objects this instance handed out and has not freed yet: a pointer is taken
+    /// as a state only when it is listed here (an unknown one is never dereferenced), and
+    /// fmi2FreeInstance frees those the importer did not.
+    states: Vec<*mut StateBox>,
 }
 
-/// A state object handed out by fmi2GetFMUstate: the serialized bytes.
+/// A state object handed out by fmi2GetFMUstate or fmi2DeSerializeFMUstate: the serialized
+/// bytes.
 struct StateBox {
-    magic: u64,
     bytes: Vec<u8>,
 }
 
@@ -296,6 +299,7 @@ pub unsafe fn instantiate<M: Model>(
             time: 0.0,
             last_successful_time: 0.0,
             last_step_status: Status::Ok,
+            states: Vec::new(),
         });
         Box::into_raw(inst) as Component
     });
@@ -308,6 +312,11 @@ pub unsafe fn free_instance<M: Model>(c: Component) {
         if let Some(inst) = instance::<M>(c) {
             inst.log.info(format_args!("fmi2FreeInstance"));
             inst.magic = 0;
+            // FMI 2.0 (2.1.5): fmi2FreeInstance frees everything the interface allocated,
+            // the FMU states the importer did not free included.
+            for s in inst.states.drain(..) {
+                drop(Box::from_raw(s));
+            }
             drop(Box::from_raw(c as *mut Instance<M>));
         }
     });
@@ -791,13 +800,21 @@ fn parse_state<M: Model>(b: &[u8]) -> Result<Parsed<'_>, String> {
     })
 }
 
-unsafe fn state_box<'a>(s: FmuState) -> Option<&'a mut StateBox> {
-    if s.is_null() {
-        return None;
-    }
-    let b = &mut *(s as *mut StateBox);
-    (b.magic == STATE_MAGIC).then_some(b)
+/// The state object `s`, if it is one this instance handed out and has not freed (NULL, a
+/// freed one or another instance's → None).
+unsafe fn state_box<'a, M: Model>(inst: &Instance<M>, s: FmuState) -> Option<&'a mut StateBox> {
+    let s = s as *mut StateBox;
+    (!s.is_null() && inst.states.contains(&s)).then(|| &mut *s)
 }
+
+/// Hand out a new state object holding `bytes`.
+fn new_state<M: Model>(inst: &mut Instance<M>, bytes: Vec<u8>) -> FmuState {
+    let s = Box::into_raw(Box::new(StateBox { bytes }));
+    inst.states.push(s);
+    s as FmuState
+}
+
+const NOT_OURS: &str = "is not a state of this instance (NULL, freed, or another instance's: a state moves between instances by fmi2SerializeFMUstate and fmi2DeSerializeFMUstate)";
 
 /// fmi2GetFMUstate: a new state object, or the one in `*state` overwritten.
 pub unsafe fn get_fmu_state<M: Model>(c: Component, state: *mut FmuState) -> Status {
@@ -806,17 +823,17 @@ pub unsafe fn get_fmu_state<M: Model>(c: Component, state: *mut FmuState) -> Sta
         if state.is_null() {
             return Err(Failure::error("FMUstate is NULL"));
         }
-        if let Some(b) = state_box(*state) {
+        if let Some(b) = state_box(inst, *state) {
             let mut bytes = std::mem::take(&mut b.bytes);
             let r = write_state(inst, &mut bytes);
             b.bytes = bytes;
             r?;
         } else if !(*state).is_null() {
-            return Err(Failure::error("*FMUstate is not NULL and not a state of this FMU"));
+            return Err(Failure::error(format!("*FMUstate is not NULL and {NOT_OURS}")));
         } else {
             let mut bytes = Vec::new();
             write_state(inst, &mut bytes)?;
-            *state = Box::into_raw(Box::new(StateBox { magic: STATE_MAGIC, bytes })) as FmuState;
+            *state = new_state(inst, bytes);
         }
         Ok(Status::Ok)
     })
@@ -827,8 +844,8 @@ pub unsafe fn get_fmu_state<M: Model>(c: Component, state: *mut FmuState) -> Sta
 pub unsafe fn set_fmu_state<M: Model>(c: Component, state: FmuState) -> Status {
     call::<M>(c, "fmi2SetFMUstate", LIVE, |inst| {
         inst.log.info(format_args!("fmi2SetFMUstate"));
-        let Some(b) = state_box(state) else {
-            return Err(Failure::error("FMUstate is NULL or not a state of this FMU"));
+        let Some(b) = state_box(inst, state) else {
+            return Err(Failure::error(format!("FMUstate {NOT_OURS}")));
         };
         let p = parse_state::<M>(&b.bytes).map_err(|e| Failure::error(format!("cannot restore: {e}")))?;
         inst.model.load_state(p.model, &inst.log).map_err(|f| Failure { message: format!("cannot restore: {}", f.message), ..f })?;
@@ -849,13 +866,11 @@ pub unsafe fn free_fmu_state<M: Model>(c: Component, state: *mut FmuState) -> St
         if state.is_null() || (*state).is_null() {
             return Ok(Status::Ok);
         }
-        if state_box(*state).is_none() {
-            return Err(Failure::error("*FMUstate is not a state of this FMU"));
-        }
-        let b = Box::from_raw(*state as *mut StateBox);
-        let mut b = b;
-        b.magic = 0;
-        drop(b);
+        let s = *state as *mut StateBox;
+        let Some(at) = inst.states.iter().position(|&x| x == s) else {
+            return Err(Failure::error(format!("*FMUstate {NOT_OURS}")));
+        };
+        drop(Box::from_raw(inst.states.swap_remove(at)));
         *state = std::ptr::null_mut();
         Ok(Status::Ok)
     })
@@ -863,9 +878,9 @@ pub unsafe fn free_fmu_state<M: Model>(c: Component, state: *mut FmuState) -> St
 
 /// fmi2SerializedFMUstateSize.
 pub unsafe fn serialized_fmu_state_size<M: Model>(c: Component, state: FmuState, size: *mut usize) -> Status {
-    call::<M>(c, "fmi2SerializedFMUstateSize", LIVE, |_| {
-        let Some(b) = state_box(state) else {
-            return Err(Failure::error("FMUstate is NULL or not a state of this FMU"));
+    call::<M>(c, "fmi2SerializedFMUstateSize", LIVE, |inst| {
+        let Some(b) = state_box(inst, state) else {
+            return Err(Failure::error(format!("FMUstate {NOT_OURS}")));
         };
         if size.is_null() {
             return Err(Failure::error("size is NULL"));
@@ -877,9 +892,9 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(c: Component, state: FmuState,
 
 /// fmi2SerializeFMUstate: `size` must be at least fmi2SerializedFMUstateSize.
 pub unsafe fn serialize_fmu_state<M: Model>(c: Component, state: FmuState, bytes: *mut Byte, size: usize) -> Status {
-    call::<M>(c, "fmi2SerializeFMUstate", LIVE, |_| {
-        let Some(b) = state_box(state) else {
-            return Err(Failure::error("FMUstate is NULL or not a state of this FMU"));
+    call::<M>(c, "fmi2SerializeFMUstate", LIVE, |inst| {
+        let Some(b) = state_box(inst, state) else {
+            return Err(Failure::error(format!("FMUstate {NOT_OURS}")));
         };
         if bytes.is_null() {
             return Err(Failure::error("serializedState is NULL"));
@@ -896,7 +911,7 @@ pub unsafe fn serialize_fmu_state<M: Model>(c: Component, state: FmuState, bytes
 /// foreign state → fmi2Error (and `*state` is left alone). `*state` is an output only
 /// (FMI 2.0, 2.1.8): whatever it holds on entry is not read, the copy is always new.
 pub unsafe fn deserialize_fmu_state<M: Model>(c: Component, bytes: *const Byte, size: usize, state: *mut FmuState) -> Status {
-    call::<M>(c, "fmi2DeSerializeFMUstate", LIVE, |_| {
+    call::<M>(c, "fmi2DeSerializeFMUstate", LIVE, |inst| {
         if state.is_null() {
             return Err(Failure::error("FMUstate is NULL"));
         }
@@ -905,7 +920,7 @@ pub unsafe fn deserialize_fmu_state<M: Model>(c: Component, bytes: *const Byte, 
         }
         let data: &[u8] = if size == 0 { &[] } else { std::slice::from_raw_parts(bytes as *const u8, size) };
         parse_state::<M>(data).map_err(|e| Failure::error(format!("corrupted serialized state rejected: {e}")))?;
-        *state = Box::into_raw(Box::new(StateBox { magic: STATE_MAGIC, bytes: data.to_vec() })) as FmuState;
+        *state = new_state(inst, data.to_vec());
         Ok(Status::Ok)
     })
 }
