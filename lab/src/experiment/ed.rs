@@ -13,27 +13,16 @@
 //! (X, Y) (a cyclic permutation, a proper rotation), so IN-6 skin column 0 lies on +X. The
 //! shank and the ear lie in the X–Z plane (Y = 0), on the +X side. Gravity −Z.
 //!
-//! **Shank (assumed frame of Table 5.2).** data/plant.toml reads Table 5.2 as X radially
-//! outward, Y up along the stalk, origin at the shank base on the IN-6 surface. Read
-//! literally (centre at R_IN-6 + X), spheres #1–#5 (X = 0.9…4.6 mm < r = 5.25 mm) would sink
-//! up to 4.4 mm into the IN-6 skin, unbonded (the shank is bonded to the stalk by #1 only):
-//! the start would explode. So the curve is shifted outward by r_sh − X₁: centre k at radius
-//! R_IN-6 + r_sh + (X_k − X₁), height Z_base + Y_k, so #1 rests on the skin envelope (just
-//! touching the skin sphere of column 0 when level with it), #2 is 0.87 mm clear, the rest
-//! further. Bonds: #1 with every IN-6 skin sphere within η (r_a + r_b) (formation, class
-//! `stalk_shank`), #k–#k+1 (explicit, class `shank`; #9–#10 are 5 mm apart, Table 5.2), #10
-//! with ear sphere 1 (formation, class `shank_ear`, tension + bending stress E.40 against S_T;
-//! the others are unbreakable).
-//!
-//! **Ear.** Axis in the X–Z plane, butt towards #10, tilted down-outward ([ear.placement]).
-//! #10 sits on the ear axis behind the butt at centre distance d₁ from ear sphere 1, chosen
-//! in the middle of the window where formation bonds #10 to sphere 1 only
-//! (η (r₁₀ + r₂) − (s₂ − s₁) ≤ d₁ < η (r₁₀ + r₁); 28.6…31.4 mm at η = 1.15: a gap of
-//! about 2.7 mm between the surfaces). The tilt is solved so that the centre of mass of the
-//! sphere union is 9.42 cm from the stalk axis (≈ 61° below horizontal, coarse). The height
-//! of the shank base is set so that the centre of mass is 93.99 cm above the soil, taking
-//! the soil at the lower side of N-1 (no stump; assumed) — #1 lands about 3/4 up IN-6 and the
-//! ear tip near N-6; it is clamped to keep #1 a layer away from the nodes.
+//! **Shank and ear** ([`hang`](crate::plant::hang), which says how Table 5.2's frame is read
+//! and how the ear is tilted): the shank grows from IN-6, its sphere #1 on the skin envelope;
+//! the ear hangs from #10 with its centre of mass 9.42 cm from the stalk axis (≈ 61° below
+//! horizontal, coarse) and 93.99 cm above the soil, taking the soil at the lower side of N-1
+//! (no stump; assumed) — #1 lands about 3/4 up IN-6 and the ear tip near N-6; the height is
+//! clamped to keep #1 a layer away from the nodes. Bonds: #1 with every IN-6 skin sphere
+//! within η (r_a + r_b) (formation, class `stalk_shank`), #k–#k+1 (explicit, class `shank`;
+//! #9–#10 are 5 mm apart, Table 5.2), #10 with ear sphere 1 (formation, class `shank_ear`,
+//! tension + bending stress E.40 against S_T; the others are unbreakable). #10 sits about
+//! 2.7 mm (surface to surface) behind the ear's butt: within η reach of sphere 1 only.
 //!
 //! **Apparatus.** A U-shaped steel deck, one geometry body `deck` moving +Z from 10 mm below
 //! the lowest point of the ear ([ED] start_position) for the [ED] stroke (250 mm); tool =
@@ -112,7 +101,7 @@
 
 use super::{apparatus, number, probe, quasi_static_probe, Options};
 use crate::error::{LabError, Result};
-use crate::plant::{segment, BondKind, Ear, Layout, ParameterSet, Shank};
+use crate::plant::{hang, segment, BondKind, Ear, Layout, ParameterSet, Shank, ShankSite};
 use crate::scenario::{BondsDef, ClumpDef, FormRule, GeometryDef, Meta, MotionDef, Numerics, OutputDef, ScenarioFile, ShapeDef, SphereDef};
 
 /// Default loading-rate factor (deck speed 600 mm/min × rate) of `stalk=rigid` (the
@@ -144,22 +133,6 @@ const START_GAP: f64 = 10e-3;
 const CLAMP_LENGTH: f64 = 20e-3;
 /// Plate extent along X (slot direction) behind the stalk axis (m).
 const PLATE_BEHIND: f64 = 50e-3;
-
-/// Centre of mass along the axis of the union of axisymmetric spheres (s, r) (m).
-fn union_centroid(spheres: &[(f64, f64)]) -> f64 {
-    let lo = spheres.iter().map(|&(s, r)| s - r).fold(f64::INFINITY, f64::min);
-    let hi = spheres.iter().map(|&(s, r)| s + r).fold(f64::NEG_INFINITY, f64::max);
-    let n = 20000;
-    let h = (hi - lo) / n as f64;
-    let (mut m, mut ms) = (0.0, 0.0);
-    for k in 0..n {
-        let s = lo + (k as f64 + 0.5) * h;
-        let rho2 = spheres.iter().map(|&(c, r)| r * r - (s - c) * (s - c)).fold(0.0, f64::max);
-        m += rho2;
-        ms += rho2 * s;
-    }
-    ms / m
-}
 
 /// A closed box mesh from `lo` to `hi`.
 fn box_mesh(lo: [f64; 3], hi: [f64; 3]) -> ShapeDef {
@@ -211,13 +184,6 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
     // faster run each lasts 1/rate of the machine's sample period.
     let acquisition_window = 1.0 / (number(&app, "ED", "acquisition_rate_hz")? * rate);
     let g = 9.81;
-    let placement: toml::Table = toml::from_str(include_str!("../../../data/plant.toml")).map_err(|e| LabError::Parse(format!("data/plant.toml: {e}")))?;
-    let pl = |key: &str| -> Result<f64> {
-        let v = placement.get("ear").and_then(|e| e.get("placement")).and_then(|p| p.get(key));
-        v.and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64))).ok_or_else(|| LabError::Invalid(format!("data/plant.toml: [ear.placement] {key} missing")))
-    };
-    let cm_height = pl("cm_height_above_soil_cm")? * 1e-2;
-    let cm_radial = pl("cm_distance_from_stalk_axis_cm")? * 1e-2;
 
     // ---------------------------------------------------------------- stalk
     let res = o.resolution;
@@ -228,44 +194,13 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
     let g6 = layout.internodes[5];
     let in6_lo = layout.internode_start[5] - shift;
     let in6_hi = in6_lo + g6.length;
-    let r6 = 0.5 * g6.outer_diameter;
-    let rp6 = 0.5 * g6.particle_diameter;
 
     // ---------------------------------------------------------------- shank and ear
-    let rs = 0.5 * shank.diameter;
-    let (x1, y1) = shank.centres[0];
-    let (x10, y10) = *shank.centres.last().ok_or_else(|| LabError::Invalid("data/plant.toml: [shank] has no spheres".into()))?;
-    if shank.centres.len() < 2 || ear.spheres.len() < 2 {
-        return Err(LabError::Invalid("ED needs at least 2 shank and 2 ear spheres".into()));
-    }
-    let radial = |x: f64| r6 + rs + (x - x1);
-    // #10 to ear sphere 1: inside η reach of sphere 1, outside that of sphere 2, no overlap.
-    let (s1, ra1) = ear.spheres[0];
-    let (s2, ra2) = ear.spheres[1];
-    let lo = (set.eta * (rs + ra2) - (s2 - s1)).max(rs + ra1);
-    let hi = set.eta * (rs + ra1);
-    if lo >= hi {
-        return Err(LabError::Invalid(format!("ED: no distance bonds shank #10 to ear sphere 1 alone at η = {}", set.eta)));
-    }
-    let d1 = 0.5 * (lo + hi);
-    let s10 = s1 - d1; // axis coordinate of #10's centre
-    let s_cm = union_centroid(&ear.spheres);
-    let lever = s_cm - s10;
-    let cos_t = (cm_radial - radial(x10)) / lever;
-    if !(0.0..=1.0).contains(&cos_t) {
-        return Err(LabError::Invalid(format!("ED: the ear cannot reach its centre of mass {cm_radial} m from the stalk axis")));
-    }
-    let sin_t = (1.0 - cos_t * cos_t).sqrt();
-    let tilt = cos_t.acos();
-    let axis = [cos_t, 0.0, -sin_t];
-    // Shank base height: CM at 93.99 cm above the soil (soil at the lower side of N-1).
-    let cm_z = cm_height - shift;
-    let base_wanted = cm_z - y10 + lever * sin_t;
-    let margin = rp6 + rs + 0.5 * g6.particle_diameter;
-    let base = base_wanted.clamp(in6_lo + margin - y1, in6_hi - margin - y1);
-    let p10 = [radial(x10), 0.0, base + y10];
-    let origin = [p10[0] - axis[0] * s10, 0.0, p10[2] - axis[2] * s10];
-    let ear_spheres = ear.clump_spheres(origin, axis);
+    // The centre of mass at 93.99 cm above the soil (soil at the lower side of N-1).
+    let site = ShankSite { skin_radius: 0.5 * g6.outer_diameter, skin_particle_diameter: g6.particle_diameter, span: (in6_lo, in6_hi) };
+    let hanging = hang(&ear, &shank, set.eta, &site, ear.cm_height - shift)?;
+    let rs = hanging.shank_radius;
+    let ear_spheres = hanging.ear;
     let ear_low = ear_spheres.iter().map(|s| s[2] - s[3]).fold(f64::INFINITY, f64::min);
     let ear_far = ear_spheres.iter().map(|s| s[0] + s[3]).fold(0.0, f64::max);
 
@@ -277,7 +212,6 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
     let name = |k: usize| format!("shank{k}");
     let order: Vec<usize> = std::iter::once(shank.centres.len() - 1).chain(0..shank.centres.len() - 1).collect();
     for &k in &order {
-        let (x, y) = shank.centres[k];
         let t = if k == 0 {
             TYPE_SHANK_BASE
         } else if k == shank.centres.len() - 1 {
@@ -287,7 +221,7 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
         };
         spheres.push(SphereDef {
             name: Some(name(k + 1)),
-            position: [radial(x), 0.0, base + y],
+            position: hanging.shank[k],
             radius: rs,
             material: shank_mat.name.clone(),
             type_id: t,
@@ -377,12 +311,12 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
                 "Ear detachment: N-5…N-7 stalk ({stalk_mode}: {stalk_count} spheres, {fixed} fixed), shank #1 at {:.2} of IN-6, shank 10 × d {:.1} mm, ear clump {} spheres {:.1} g tilted {:.1}° below horizontal \
                  (CM {:.1} mm from the axis); deck plates, {:.0} mm slot, {front}, +Z at {speed:.4} m/s (600 mm/min × {rate}) from {:.1} mm below the ear, stroke {:.0} mm; \
                  gravity {gravity}; parameter set {}",
-                (base + y1 - in6_lo) / g6.length,
+                (hanging.shank[0][2] - in6_lo) / g6.length,
                 shank.diameter * 1e3,
                 ear.spheres.len(),
                 ear.mass * 1e3,
-                tilt.to_degrees(),
-                cm_radial * 1e3,
+                hanging.tilt.to_degrees(),
+                ear.cm_radial * 1e3,
                 slot * 1e3,
                 START_GAP * 1e3,
                 stroke * 1e3,

@@ -7,6 +7,8 @@
 //! * [`stalk`]: [`Resolution`], the ring/core/node geometry, [`segment`] and
 //!   [`internode_sample`] giving a [`StalkSegment`] (spheres, materials, interactions,
 //!   bond classes, formation rules) to put into a [`ScenarioFile`](crate::scenario::ScenarioFile).
+//! * [`ear`]: the [`Ear`] (Table 5.3) and the [`Shank`] (Table 5.2), and [`hang`], which
+//!   grows the shank from an internode and hangs the ear at its measured position (5.2.1).
 
 pub mod data;
 pub mod ear;
@@ -17,7 +19,7 @@ pub mod stalk;
 mod tests;
 
 pub use data::{BondKind, Internode, Node, ParameterSet, PlantData, Section, PARAMETER_SETS};
-pub use ear::{Ear, Shank};
+pub use ear::{hang, Ear, HangingEar, Shank, ShankSite};
 pub use pack::PackReport;
 pub use stalk::{
     internode_geometry, internode_sample, internode_with_nodes, node_geometry, node_layer, skin_ring, segment, type_id, BondCensus, CoreGeometry, NodeBonds, InternodeGeometry, Layout, NodeGeometry, NodePlacement, Part,

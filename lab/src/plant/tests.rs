@@ -415,3 +415,43 @@ fn calibrated_coarse_is_the_reference_set_times_the_stored_factors() {
         }
     }
 }
+
+/// [`hang`]: the shank's #1 rests on the skin envelope, #10 is within bond-forming reach of
+/// the ear's first sphere only and overlaps none, and the ear's centre of mass lies at the
+/// measured 9.42 cm from the stalk axis and, where the span allows, at the wanted height;
+/// where it does not, the base is held a skin layer plus a shank radius inside the span.
+#[test]
+fn the_ear_hangs_at_its_measured_position() {
+    let (ear, shank) = (Ear::load().unwrap(), Shank::load().unwrap());
+    assert!((ear.cm_height - 0.9399).abs() < 1e-12 && (ear.cm_radial - 0.0942).abs() < 1e-12);
+    let eta = 1.15;
+    let site = ShankSite { skin_radius: 8.0e-3, skin_particle_diameter: 2.0e-3, span: (0.0, 0.2) };
+    let dist = |a: [f64; 3], b: [f64; 4]| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
+    for cm_height in [0.12, -0.5, 1.0] {
+        let h = hang(&ear, &shank, eta, &site, cm_height).unwrap();
+        let rs = h.shank_radius;
+        assert_eq!(h.shank.len(), 10);
+        assert!((h.shank[0][0] - (site.skin_radius + rs)).abs() < 1e-15, "#1 at radius {}", h.shank[0][0]);
+        let tip = h.shank[9];
+        let d1 = dist(tip, h.ear[0]);
+        assert!(d1 < eta * (rs + h.ear[0][3]) && d1 > rs + h.ear[0][3], "#10 to sphere 1: {d1} m");
+        for s in &h.ear[1..] {
+            assert!(dist(tip, *s) >= eta * (rs + s[3]), "#10 within reach of another ear sphere");
+        }
+        // the ear's centre of mass: on its axis, at Ear::centre_of_mass from the butt end
+        let axis: Vec<f64> = (0..3).map(|k| (h.ear[1][k] - h.ear[0][k]) / (ear.spheres[1].0 - ear.spheres[0].0)).collect();
+        let cm: Vec<f64> = (0..3).map(|k| h.ear[0][k] + axis[k] * (ear.centre_of_mass() - ear.spheres[0].0)).collect();
+        assert!((cm[0].hypot(cm[1]) - ear.cm_radial).abs() < 1e-4, "CM {} m from the axis", cm[0].hypot(cm[1]));
+        assert!(h.tilt > 0.0 && h.tilt < std::f64::consts::FRAC_PI_2 && axis[2] < 0.0, "tilted down-outward");
+        let margin = site.skin_particle_diameter + rs;
+        let base = h.shank[0][2] - shank.centres[0].1;
+        if cm_height == 0.12 {
+            assert!((cm[2] - cm_height).abs() < 1e-4, "CM height {} m", cm[2]);
+        } else {
+            // too low or too high for the span: #1 held `margin` inside it
+            let want = if cm_height < 0.12 { site.span.0 + margin } else { site.span.1 - margin };
+            assert!((base + shank.centres[0].1 - want).abs() < 1e-12, "#1 at {} m, span {:?}", h.shank[0][2], site.span);
+        }
+    }
+    assert!(hang(&ear, &shank, 1.0, &site, 0.12).is_err(), "η = 1: #10 cannot be bonded without touching");
+}
