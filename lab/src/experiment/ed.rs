@@ -418,7 +418,9 @@ mod tests {
             // Shank spheres #2…#10 touch nothing unbonded at the start; #1 only bonded skin.
             let cl = &w.clumps()[0];
             let r = (cl.position.x.powi(2) + cl.position.y.powi(2)).sqrt();
-            assert!((r - 0.0942).abs() < 1e-4, "ear CM {r} m from the axis");
+            // The engine's mass properties of the tilted union (a 96-cell grid in the world
+            // frame) put it within ~3 µm of where the placement did along the ear's axis.
+            assert!((r - 0.0942).abs() < 1e-5, "ear CM {r} m from the axis");
             let limit = run.dt();
             eprintln!(
                 "{set} {stalk}: particles {}, bonds {}, stalk_shank {}, dt {limit:.3e}, ear CM ({:.4}, {:.4}, {:.4}), ear {:.4} kg",

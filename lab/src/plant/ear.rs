@@ -151,23 +151,6 @@ pub struct HangingEar {
     pub tilt: f64,
 }
 
-/// Centre of mass along the axis of the union of axisymmetric spheres (s, r) (m): the
-/// midpoint rule over 20 000 slices of the union's cross-section π max(r² − (s − c)²).
-fn union_centroid(spheres: &[(f64, f64)]) -> f64 {
-    let lo = spheres.iter().map(|&(s, r)| s - r).fold(f64::INFINITY, f64::min);
-    let hi = spheres.iter().map(|&(s, r)| s + r).fold(f64::NEG_INFINITY, f64::max);
-    let n = 20000;
-    let h = (hi - lo) / n as f64;
-    let (mut m, mut ms) = (0.0, 0.0);
-    for k in 0..n {
-        let s = lo + (k as f64 + 0.5) * h;
-        let rho2 = spheres.iter().map(|&(c, r)| r * r - (s - c) * (s - c)).fold(0.0, f64::max);
-        m += rho2;
-        ms += rho2 * s;
-    }
-    ms / m
-}
-
 /// Grow the shank (Table 5.2) from `site` and hang the ear (Table 5.3) from its sphere #10
 /// so that the ear's centre of mass is `ear.cm_radial` from the stalk axis and, if the
 /// internode is long enough, at height `cm_height` (m, in the site's frame; 5.2.1).
@@ -204,7 +187,9 @@ pub fn hang(ear: &Ear, shank: &Shank, eta: f64, site: &ShankSite, cm_height: f64
     }
     let d1 = 0.5 * (lo + hi);
     let s10 = s1 - d1; // axis coordinate of #10's centre
-    let lever = union_centroid(&ear.spheres) - s10;
+    // The clump's own centre of mass (the engine's, of the sphere union), so that the
+    // simulated ear has it where 5.2.1 puts it.
+    let lever = ear.centre_of_mass() - s10;
     let cos_t = (ear.cm_radial - radial(x10)) / lever;
     if !(0.0..=1.0).contains(&cos_t) {
         return Err(LabError::Invalid(format!("the ear cannot reach its centre of mass {} m from the stalk axis", ear.cm_radial)));

@@ -441,12 +441,12 @@ fn the_ear_hangs_at_its_measured_position() {
         // the ear's centre of mass: on its axis, at Ear::centre_of_mass from the butt end
         let axis: Vec<f64> = (0..3).map(|k| (h.ear[1][k] - h.ear[0][k]) / (ear.spheres[1].0 - ear.spheres[0].0)).collect();
         let cm: Vec<f64> = (0..3).map(|k| h.ear[0][k] + axis[k] * (ear.centre_of_mass() - ear.spheres[0].0)).collect();
-        assert!((cm[0].hypot(cm[1]) - ear.cm_radial).abs() < 1e-4, "CM {} m from the axis", cm[0].hypot(cm[1]));
+        assert!((cm[0].hypot(cm[1]) - ear.cm_radial).abs() < 1e-12, "CM {} m from the axis", cm[0].hypot(cm[1]));
         assert!(h.tilt > 0.0 && h.tilt < std::f64::consts::FRAC_PI_2 && axis[2] < 0.0, "tilted down-outward");
         let margin = site.skin_particle_diameter + rs;
         let base = h.shank[0][2] - shank.centres[0].1;
         if cm_height == 0.12 {
-            assert!((cm[2] - cm_height).abs() < 1e-4, "CM height {} m", cm[2]);
+            assert!((cm[2] - cm_height).abs() < 1e-12, "CM height {} m", cm[2]);
         } else {
             // too low or too high for the span: #1 held `margin` inside it
             let want = if cm_height < 0.12 { site.span.0 + margin } else { site.span.1 - margin };
