@@ -13,7 +13,9 @@ import pytest
 REPO = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO / "python"))
 
-from maizedem import calibrate, seed_spread, validate  # noqa: E402
+from maizedem import measured, seed_spread, validate  # noqa: E402
+from maizedem.calibrate import cli, config, fit, runs, setfile  # noqa: E402
+from maizedem.calibrate.config import Config, State  # noqa: E402
 
 
 def test_validation_report_and_vtk_frames(fmu_path, tmp_path):
@@ -125,22 +127,22 @@ def test_calibration_step_recovers_known_factors():
     # A log-linear "model" with known sensitivities: the fit must return the factors that
     # make it equal to the "measurement" (the weak pull towards k = 1 moves them a little).
     sec = "A"
-    groups = calibrate.GROUPS[sec]
+    groups = config.GROUPS[sec]
     truth, S = KNOWN_TRUTH, KNOWN_S
     assert groups[-2:] == ["skin_geometry_contact", "core_particles"] and len(groups) == 7
     sens = {sec: {k: dict(zip(groups, row)) for k, row in S.items()}}
     point = {k: (100.0, 100.0 * math.exp(sum(s * x for s, x in zip(row, truth)))) for k, row in S.items()}
-    x = calibrate.fit_internode(4, point, [0.0] * 7, sens[sec], step=5.0)
+    x = fit.fit_internode(Config(), 4, point, [0.0] * 7, sens[sec], step=5.0)
     for got, want in zip(x, truth):
         assert abs(got - want) < 0.05, (x, truth)
     # the trust region: no ln k moves by more than the step
-    x1 = calibrate.fit_internode(4, point, [0.0] * 7, sens[sec], step=0.5)
+    x1 = fit.fit_internode(Config(), 4, point, [0.0] * 7, sens[sec], step=0.5)
     assert max(abs(v) for v in x1) <= 0.5 + 1e-9 and min(x1) < -0.49
     # Broyden: after the update the sensitivities reproduce the realised step exactly
     old = ([0.0] * 7, {k: (100.0, 1.0) for k in S})
     dx = [0.3, -0.2, 0.25, 0.1, 0.4, 0.6, -0.3]
     new = (dx, {k: (100.0 * math.exp(sum(s * d for s, d in zip(row, dx)) + 0.05), 1.0) for k, row in S.items()})
-    upd = calibrate.broyden(sens[sec], 4, old, new)
+    upd = fit.broyden(Config(), sens[sec], 4, old, new)
     for k in S:
         got = sum(upd[k][g] * d for g, d in zip(groups, dx))
         want = math.log(new[1][k][0] / old[1][k][0])
@@ -151,26 +153,26 @@ def test_fit_holds_a_group_without_sensitivities_where_it_starts():
     """`--start-sensitivities` with tables from before a group existed (the shipped set's
     lack core_particles): that group must stay at its start value, not be pulled to k = 1,
     and the others still fit the known problem."""
-    groups = calibrate.GROUPS["A"]
+    groups = config.GROUPS["A"]
     truth = KNOWN_TRUTH[:-1] + [math.log(0.5)]
     # the "model" does not depend on core_particles, and no row names it
     sens = {k: dict(zip(groups[:-1], row[:-1])) for k, row in KNOWN_S.items()}
     point = {k: (100.0, 100.0 * math.exp(sum(s * x for s, x in zip(row[:-1], truth[:-1])))) for k, row in KNOWN_S.items()}
-    x = calibrate.fit_internode(4, point, [0.0] * 6 + [math.log(0.5)], sens, step=5.0)
+    x = fit.fit_internode(Config(), 4, point, [0.0] * 6 + [math.log(0.5)], sens, step=5.0)
     assert x[-1] == math.log(0.5)
     for got, want in zip(x[:-1], truth[:-1]):
         assert abs(got - want) < 0.05, (x, truth)
 
 
-def test_seed_mean_of_a_point_and_the_seeds_of_its_runs(monkeypatch):
+def test_seed_mean_of_a_point_and_the_seeds_of_its_runs():
     """`--seeds`: every run of a point is repeated at each seed (seed 0 writes none) and its
     features are their mean; a feature one seed's run lacks is NaN, not the others' mean. The
     sensitivity runs stay at the first seed."""
-    monkeypatch.setattr(calibrate, "SEEDS", (0, 3))
-    runs = calibrate.point_runs(1, {}, "coarse")
-    assert [s for s, _ in runs] == [f"{e}?internode=1&set=reference&resolution=coarse{k}"
+    cfg = Config(seeds=(0, 3))
+    point = runs.point_runs(cfg, State(), 1, {}, "coarse")
+    assert [s for s, _ in point] == [f"{e}?internode=1&set=reference&resolution=coarse{k}"
                                     for k in ("", "&seed=3") for e in ("SC", "LC", "TB", "DC")]
-    sens_specs = {s for s, _ in calibrate.sensitivity_runs({"A": {}}, "coarse")}
+    sens_specs = {s for s, _ in runs.sensitivity_runs(cfg, State(), {"A": {}}, "coarse")}
     assert sens_specs and not any("seed=" in s for s in sens_specs)
 
     class FakeCache:
@@ -180,32 +182,32 @@ def test_seed_mean_of_a_point_and_the_seeds_of_its_runs(monkeypatch):
         def get(self, s, o):
             return self.data.get(s)
 
-    feats = {runs[0][0]: {"F_kappa_0.75[N]": 100.0, "work[J]": 2.0}, runs[4][0]: {"F_kappa_0.75[N]": 140.0},
-             runs[2][0]: {"DoP[mm]": 5.0}, runs[6][0]: {"DoP[mm]": 7.0}}
+    feats = {point[0][0]: {"F_kappa_0.75[N]": 100.0, "work[J]": 2.0}, point[4][0]: {"F_kappa_0.75[N]": 140.0},
+             point[2][0]: {"DoP[mm]": 5.0}, point[6][0]: {"DoP[mm]": 7.0}}
     cache = FakeCache({s: {"features": f} for s, f in feats.items()})
-    sc_tb = [runs[i] for i in (0, 2, 4, 6)]
-    got = calibrate.collect(cache, sc_tb)
+    sc_tb = [point[i] for i in (0, 2, 4, 6)]
+    got = runs.collect(cache, sc_tb)
     assert got[("SC", "F_kappa_0.75", "N")] == 120.0 and got[("TB", "DoP", "mm")] == 6.0
     assert math.isnan(got[("SC", "work", "J")])  # seed 3's SC run has no work
     # one seed: the run's own values, as before --seeds
-    assert calibrate.collect(cache, [runs[0]]) == {("SC", "F_kappa_0.75", "N"): 100.0, ("SC", "work", "J"): 2.0}
+    assert runs.collect(cache, [point[0]]) == {("SC", "F_kappa_0.75", "N"): 100.0, ("SC", "work", "J"): 2.0}
 
 
 def test_start_sensitivities_carry_the_units_of_the_measured_metrics():
-    sens = calibrate.start_sensitivities(calibrate.OUT_TOML)
+    sens = setfile.start_sensitivities(config.OUT_TOML)
     assert set(sens) == {"A", "B"}
     keys = set(sens["A"])
     assert ("TB", "DoP", "mm") in keys and ("SC", "F_kappa_0.75", "N") in keys and ("DC", "work", "J") in keys
     assert all(u is not None for _, _, u in keys)
 
 
-def test_robust_loss_lets_an_unreachable_metric_go(monkeypatch):
+def test_robust_loss_lets_an_unreachable_metric_go():
     """The known-factor problem above with one metric the model cannot reach (its measurement
     ×3, further out than SC F at IN-10, +113 %, is for the coarse ring): plain least squares
     spreads that error over the others and takes several of them out of 15 %; `--loss cauchy`
     (turning at ln 1.15) brings the eight consistent metrics within 5 % and leaves the ninth
     far off."""
-    groups = calibrate.GROUPS["A"]
+    groups = config.GROUPS["A"]
     # without core_particles (its column 0): that group alone could bring the SC force in
     truth = KNOWN_TRUTH
     S = {k: row[:-1] + [0.0] for k, row in KNOWN_S.items()}
@@ -217,10 +219,8 @@ def test_robust_loss_lets_an_unreachable_metric_go(monkeypatch):
     def errors(x):
         return {k: math.exp(sum(s * v for s, v in zip(S[k], x))) * 100.0 / m - 1 for k, (_, m) in point.items()}
 
-    monkeypatch.setattr(calibrate, "LOSS", "linear")
-    plain = errors(calibrate.fit_internode(4, point, [0.0] * 7, sens, step=5.0))
-    monkeypatch.setattr(calibrate, "LOSS", "cauchy")
-    robust = errors(calibrate.fit_internode(4, point, [0.0] * 7, sens, step=5.0))
+    plain = errors(fit.fit_internode(Config(loss="linear"), 4, point, [0.0] * 7, sens, step=5.0))
+    robust = errors(fit.fit_internode(Config(loss="cauchy"), 4, point, [0.0] * 7, sens, step=5.0))
     assert sum(abs(e) <= 0.15 for k, e in plain.items() if k != outlier) <= 4, plain
     assert all(abs(e) <= 0.05 for k, e in robust.items() if k != outlier), robust
     assert robust[outlier] < -0.6  # left at about 1/3 of its measurement
@@ -229,65 +229,63 @@ def test_robust_loss_lets_an_unreachable_metric_go(monkeypatch):
 def test_factor_groups_compose_into_one_override_per_parameter():
     # the longitudinal skin's E_B carries both its group factor and the stiffness-only one;
     # its strengths only the first (so the failure strain moves with the stiffness factor)
-    ref = calibrate.bond_ref("skin_longitudinal")
-    e = calibrate.entries(4, {"skin_longitudinal": 0.5, "skin_longitudinal_stiffness": 3.0})
+    ref = config.bond_ref("skin_longitudinal")
+    e = runs.entries(State(), 4, {"skin_longitudinal": 0.5, "skin_longitudinal_stiffness": 3.0})
     assert math.isclose(e["bond_class.skin_longitudinal.IN-4.youngs_modulus"], 1.5 * ref["youngs_modulus"], rel_tol=1e-12)
     assert math.isclose(e["bond_class.skin_longitudinal.IN-4.tensile_strength"], 0.5 * ref["tensile_strength"], rel_tol=1e-12)
     assert math.isclose(e["bond_class.skin_longitudinal.IN-4.shear_strength"], 0.5 * ref["shear_strength"], rel_tol=1e-12)
     # the order of the groups does not matter
-    e2 = calibrate.entries(4, {"skin_longitudinal_stiffness": 3.0, "skin_longitudinal": 0.5})
+    e2 = runs.entries(State(), 4, {"skin_longitudinal_stiffness": 3.0, "skin_longitudinal": 0.5})
     assert e == e2
 
 
-def test_core_particles_scale_the_core_contacts_alone(monkeypatch, tmp_path):
+def test_core_particles_scale_the_core_contacts_alone(tmp_path):
     """`core_particles` multiplies the core particles' E_P on top of `core` (in either order)
     and leaves the core bonds at `core`'s factor; the written set carries the product as
     `core_particle_youngs_modulus`, and a later `--start` reads the factor back."""
-    monkeypatch.setattr(calibrate, "PITH", True)
-    e_p = calibrate.REF["material"]["stalk_core"]["youngs_modulus"]
-    e = calibrate.entries(8, {"core": 0.5, "core_particles": 0.4})
-    assert e == calibrate.entries(8, {"core_particles": 0.4, "core": 0.5})
+    out = tmp_path / "set.toml"
+    cfg = Config(pith=True, out_toml=out)
+    e_p = config.REF["material"]["stalk_core"]["youngs_modulus"]
+    e = runs.entries(State(), 8, {"core": 0.5, "core_particles": 0.4})
+    assert e == runs.entries(State(), 8, {"core_particles": 0.4, "core": 0.5})
     assert math.isclose(e["material.core.IN-8.youngs_modulus"], 0.2 * e_p, rel_tol=1e-12)
     for cls in ("core", "skin_core"):
-        ref = calibrate.bond_ref(cls)
+        ref = config.bond_ref(cls)
         assert math.isclose(e[f"bond_class.{cls}.IN-8.youngs_modulus"], 0.5 * ref["youngs_modulus"], rel_tol=1e-12)
         assert math.isclose(e[f"bond_class.{cls}.IN-8.tensile_strength"], 0.5 * ref["tensile_strength"], rel_tol=1e-12)
-    assert calibrate.entries(2, {"core_particles": 0.4}) == {"material.core.IN-2.youngs_modulus": 0.4 * e_p}
-    assert calibrate.homogeneity({"core": 0.3, "core_particles": 0.2, "skin_transversal": 0.5}) == 0.8
+    assert runs.entries(State(), 2, {"core_particles": 0.4}) == {"material.core.IN-2.youngs_modulus": 0.4 * e_p}
+    assert runs.homogeneity({"core": 0.3, "core_particles": 0.2, "skin_transversal": 0.5}) == 0.8
 
     start = REPO / "data" / "parameters" / "calibrated-coarse.toml"
-    monkeypatch.setattr(calibrate, "TRIED", {})
-    monkeypatch.setattr(calibrate, "YIELD_STRAIN", calibrate.start_fit_values(start, "skin_yield_strain"))
-    monkeypatch.setattr(calibrate, "SKIN_HARDENING", calibrate.start_fit_values(start, "skin_hardening"))
-    x, ec, ed, chain = calibrate.previous_fit(start)
-    (_, x8, _, _), = calibrate.candidate_points(x, [], ["8:core_particles=0.4"], [8])[8]
-    names = calibrate.groups("B")
+    state = State(yield_strain=setfile.start_fit_values(start, "skin_yield_strain"),
+                  skin_hardening=setfile.start_fit_values(start, "skin_hardening"))
+    x, ec, ed, chain = setfile.previous_fit(cfg, start)
+    (_, x8, _, _), = fit.candidate_points(cfg, state, x, [], ["8:core_particles=0.4"], [8])[8]
+    names = config.groups(cfg, "B")
     assert math.isclose(math.exp(x8[names.index("core_particles")]), 0.4, rel_tol=1e-12)
-    out = tmp_path / "set.toml"
-    monkeypatch.setattr(calibrate, "OUT_TOML", out)
     history = {8: [(x[8], {("SC", "F_kappa_0.75", "N"): (1.2, 1.0)}), (x8, {("SC", "F_kappa_0.75", "N"): (1.0, 1.0)})]}
-    factors = {p: dict(zip(calibrate.groups(calibrate.section(p)), x[p])) for p in range(1, 11)}
+    factors = {p: dict(zip(config.groups(cfg, config.section(p)), x[p])) for p in range(1, 11)}
     factors[8] = dict(zip(names, x8))
-    calibrate.write_set(factors, ec, ed, {}, history, "python -m maizedem.calibrate --test", {8: history[8][1]}, "start",
-                        chain, (start.read_text(), [p for p in range(1, 11) if p != 8]), [], [], {8: ["try_1"]})
+    setfile.write_set(cfg, state, factors, ec, ed, {}, history, "python -m maizedem.calibrate --test", {8: history[8][1]},
+                      "start", chain, (start.read_text(), [p for p in range(1, 11) if p != 8]), [], [], {8: ["try_1"]})
     written = tomllib.loads(out.read_text())
     k_core = written["fit"]["IN-8"]["factors"]["core"]
     assert written["fit"]["IN-8"]["factors"]["core_particles"] == 0.4
     assert math.isclose(written["internode"]["IN-8"]["core_particle_youngs_modulus"], 0.4 * k_core * e_p, rel_tol=1e-5)
-    assert math.isclose(written["internode"]["IN-8"]["core"]["youngs_modulus"], k_core * calibrate.bond_ref("core")["youngs_modulus"], rel_tol=1e-5)
-    x_back, *_ = calibrate.previous_fit(out)
+    assert math.isclose(written["internode"]["IN-8"]["core"]["youngs_modulus"], k_core * config.bond_ref("core")["youngs_modulus"], rel_tol=1e-5)
+    x_back, *_ = setfile.previous_fit(cfg, out)
     assert math.isclose(math.exp(x_back[8][names.index("core_particles")]), 0.4, rel_tol=1e-9)
 
 
-def test_start_set_carries_its_factors_ec_and_ed(monkeypatch):
-    pith = calibrate.start_has_pith(calibrate.OUT_TOML)
-    monkeypatch.setattr(calibrate, "PITH", pith)
-    x, ec, ed, chain = calibrate.previous_fit(calibrate.OUT_TOML)
-    shipped = tomllib.loads(calibrate.OUT_TOML.read_text())
+def test_start_set_carries_its_factors_ec_and_ed():
+    pith = setfile.start_has_pith(config.OUT_TOML)
+    cfg = Config(pith=pith)
+    x, ec, ed, chain = setfile.previous_fit(cfg, config.OUT_TOML)
+    shipped = tomllib.loads(config.OUT_TOML.read_text())
     assert shipped.get("model", {}).get("section_b_pith", False) == pith
     for p in range(1, 11):
         k = shipped["fit"][f"IN-{p}"]["factors"]
-        groups = calibrate.groups(calibrate.section(p))
+        groups = config.groups(cfg, config.section(p))
         assert len(x[p]) == len(groups)
         for g, v in zip(groups, x[p]):
             assert math.isclose(math.exp(v), k.get(g, 1.0), rel_tol=1e-9), (p, g)
@@ -304,72 +302,73 @@ def test_start_set_carries_its_factors_ec_and_ed(monkeypatch):
 
 def test_neighbour_starts_stay_in_the_section():
     x = {p: [0.1 * p] * 5 for p in range(1, 11)}
-    assert [q for q, _ in calibrate.neighbour_starts(6, x)] == [7]  # IN-5 is Section A
-    assert [q for q, _ in calibrate.neighbour_starts(5, x)] == [4]
-    assert [q for q, _ in calibrate.neighbour_starts(8, x)] == [7, 9]
-    assert [q for q, _ in calibrate.neighbour_starts(10, x)] == [9]
+    assert [q for q, _ in fit.neighbour_starts(6, x)] == [7]  # IN-5 is Section A
+    assert [q for q, _ in fit.neighbour_starts(5, x)] == [4]
+    assert [q for q, _ in fit.neighbour_starts(8, x)] == [7, 9]
+    assert [q for q, _ in fit.neighbour_starts(10, x)] == [9]
     x[9] = list(x[8])  # the same factors are not tried twice
-    assert [q for q, _ in calibrate.neighbour_starts(8, x)] == [7]
-    assert calibrate.point_score((None, {"a": (1.1, 1.0), "b": (1.2, 1.0), "c": (2.0, 1.0)})) == "1/2 of 3"
+    assert [q for q, _ in fit.neighbour_starts(8, x)] == [7]
+    assert fit.point_score((None, {"a": (1.1, 1.0), "b": (1.2, 1.0), "c": (2.0, 1.0)})) == "1/2 of 3"
 
 
 def test_ec_only_rewrites_just_the_ear_tables(tmp_path):
     """`--ec-only` replaces the two [interaction.ear_*] tables in place; everything else stays,
     and a later --start fit reads the values, residuals and command back."""
     path = tmp_path / "set.toml"
-    path.write_text(calibrate.OUT_TOML.read_text())
-    fit = {"steel": {"restitution": 0.31234, "residuals_pct": {"axial": 1.5, "radial": -2.25}},
+    path.write_text(config.OUT_TOML.read_text())
+    ec_fit = {"steel": {"restitution": 0.31234, "residuals_pct": {"axial": 1.5, "radial": -2.25}},
            "polyethylene": {"restitution": 0.5, "residuals_pct": {"axial": 0.0, "radial": 3.0}}}
-    calibrate.rewrite_ec(path, fit, "python -m maizedem.calibrate --ec-only")
-    old, new = tomllib.loads(calibrate.OUT_TOML.read_text()), tomllib.loads(path.read_text())
+    setfile.rewrite_ec(path, ec_fit, "python -m maizedem.calibrate --ec-only")
+    old, new = tomllib.loads(config.OUT_TOML.read_text()), tomllib.loads(path.read_text())
     assert new["interaction"]["ear_steel"]["restitution"] == 0.3123  # stored to 4 decimals
     assert new["interaction"]["ear_polyethylene"]["residuals_pct"] == {"axial": 0.0, "radial": 3.0}
     for key in ("ear_steel", "ear_polyethylene"):
         assert new["interaction"][key]["command"] == "python -m maizedem.calibrate --ec-only"
         old["interaction"].pop(key), new["interaction"].pop(key)
     assert new == old
-    _, ec, _, _ = calibrate.previous_fit(path)
+    _, ec, _, _ = setfile.previous_fit(Config(), path)
     assert ec["steel"] == {"restitution": 0.3123, "residuals_pct": {"axial": 1.5, "radial": -2.25},
                            "command": "python -m maizedem.calibrate --ec-only"}
-    assert "\n".join(calibrate.ec_table("steel", "ear_steel", ec["steel"])) in path.read_text()
+    assert "\n".join(setfile.ec_table("steel", "ear_steel", ec["steel"])) in path.read_text()
 
 
 
 def test_ec_only_as_one_body_switches_the_model_table_on(tmp_path):
     """`--ec-only --ear-body-restitution` also writes `[model] ear_body_restitution = true`,
     keeping the set's other switches, and adds the table to a set without one."""
-    fit = {"steel": {"restitution": 0.3446, "residuals_pct": {"axial": 2.07, "radial": -1.85}},
+    ec_fit = {"steel": {"restitution": 0.3446, "residuals_pct": {"axial": 2.07, "radial": -1.85}},
            "polyethylene": {"restitution": 0.4179, "residuals_pct": {"axial": 3.54, "radial": -3.35}}}
-    shipped = tomllib.loads(calibrate.OUT_TOML.read_text())
+    shipped = tomllib.loads(config.OUT_TOML.read_text())
     path = tmp_path / "set.toml"
-    path.write_text(calibrate.OUT_TOML.read_text())
-    calibrate.rewrite_ec(path, fit, "python -m maizedem.calibrate --ec-only --ear-body-restitution", ear_body=True)
+    path.write_text(config.OUT_TOML.read_text())
+    setfile.rewrite_ec(path, ec_fit, "python -m maizedem.calibrate --ec-only --ear-body-restitution", ear_body=True)
     new = tomllib.loads(path.read_text())
     assert new["model"]["ear_body_restitution"] is True
     assert new["model"]["section_b_pith"] == shipped["model"]["section_b_pith"]
-    assert calibrate.start_model_switch(path, "ear_body_restitution")
+    assert setfile.start_model_switch(path, "ear_body_restitution")
     # a set without [model]: the table goes in before the ear tables
-    text = calibrate.OUT_TOML.read_text()
+    text = config.OUT_TOML.read_text()
     start = text.index("[model]")
     bare = text[:start] + text[text.index("\n[", start) + 1:]
     assert "model" not in tomllib.loads(bare)
     path.write_text(bare)
-    calibrate.rewrite_ec(path, fit, "c", ear_body=True)
+    setfile.rewrite_ec(path, ec_fit, "c", ear_body=True)
     new = tomllib.loads(path.read_text())
     assert new["model"] == {"source": new["model"]["source"], "ear_body_restitution": True}
     assert new["interaction"]["ear_steel"]["restitution"] == 0.3446
     assert "[model]" in path.read_text().split("[interaction.ear_steel]")[0]
-    assert calibrate.model_lines(False, False) == []
+    assert setfile.model_lines(False, False) == []
 
-def test_ed_only_rewrites_just_the_shank_tables(tmp_path, monkeypatch):
+
+def test_ed_only_rewrites_just_the_shank_tables(tmp_path):
     """`--ed-only` replaces [bond_class.shank] and [bond_class.shank_ear] in place; everything
     else stays; a later --start fit carries the values, runs and command over, and writes the
     same tables again."""
     path = tmp_path / "set.toml"
-    path.write_text(calibrate.OUT_TOML.read_text())
+    path.write_text(config.OUT_TOML.read_text())
     ed = {"tensile_strength": 34.8e6, "shank_modulus": 200e6, "force": 455.0, "runs": [[33.0, 426.0], [36.0, 476.7]]}
-    calibrate.rewrite_ed(path, ed, "python -m maizedem.calibrate --ed-only")
-    old, new = tomllib.loads(calibrate.OUT_TOML.read_text()), tomllib.loads(path.read_text())
+    setfile.rewrite_ed(path, ed, "python -m maizedem.calibrate --ed-only")
+    old, new = tomllib.loads(config.OUT_TOML.read_text()), tomllib.loads(path.read_text())
     sh, se = new["bond_class"]["shank"], new["bond_class"]["shank_ear"]
     assert sh["youngs_modulus"] == se["youngs_modulus"] == 200e6 and se["tensile_strength"] == 34.8e6
     assert se["detachment_force_N"] == 455.0 and se["secant_runs"] == [[33.0, 426.0], [36.0, 476.7]]
@@ -377,65 +376,66 @@ def test_ed_only_rewrites_just_the_shank_tables(tmp_path, monkeypatch):
     for key in ("shank", "shank_ear"):
         old["bond_class"].pop(key), new["bond_class"].pop(key)
     assert new == old
-    _, _, back, _ = calibrate.previous_fit(path)
+    _, _, back, _ = setfile.previous_fit(Config(), path)
     assert back == dict(ed, command="python -m maizedem.calibrate --ed-only")
-    assert "\n".join(calibrate.ed_tables(back, back["command"])) in path.read_text()
+    assert "\n".join(setfile.ed_tables(back, back["command"])) in path.read_text()
     with pytest.raises(SystemExit, match="no shank-ear strength"):
-        calibrate.rewrite_ed(path, {"kept_reference": True, "runs": [[45.0, 168.4]]}, "x")
+        setfile.rewrite_ed(path, {"kept_reference": True, "runs": [[45.0, 168.4]]}, "x")
 
 
-def test_ed_fit_finds_the_strength_of_a_smooth_branch_and_reports_a_jump(monkeypatch):
+def test_ed_fit_finds_the_strength_of_a_smooth_branch_and_reports_a_jump():
     """fit_ed's secant on ln F(ln S_T), with runs replaced by known force laws: a linear branch
     (the stretched shank: F = 17.9 N/MPa × S_T − 165 N, near the measured ones) is solved to
     the secant's tolerance; a jump that skips the measured force is reported, not fitted."""
-    target = calibrate.measured.MEAS["ED"]["pooled_mean_N"]
-    seen = []
+    target = measured.MEAS["ED"]["pooled_mean_N"]
 
-    def fake(law):
-        def run_all(fmu_path, jobs, cache, todo):
-            seen.extend(o for _, o in todo)
+    class LawCache:
+        """A cache that has every run already, its detachment force from `law` (so run_all
+        runs nothing), and records the overrides asked for."""
 
-        def values(cache, s, o):
+        def __init__(self, law):
+            self.law, self.seen = law, []
+
+        def get(self, s, o):
+            self.seen.append(o)
             s_t = float(o.split("bond_class.shank_ear.tensile_strength=")[1].split(";")[0])
-            return {("ED", "F_detach", "N"): law(s_t / 1e6)}
-        monkeypatch.setattr(calibrate, "run_all", run_all)
-        monkeypatch.setattr(calibrate, "values", values)
+            return {"features": {"F_detach[N]": self.law(s_t / 1e6)}}
 
-    fake(lambda mpa: 17.9 * mpa - 165.0)
-    ed = calibrate.fit_ed("x.fmu", None, spec_ed="ED?set=calibrated-coarse")
+    cache = LawCache(lambda mpa: 17.9 * mpa - 165.0)
+    ed = fit.fit_ed("x.fmu", cache, spec_ed="ED?set=calibrated-coarse")
     assert abs(ed["force"] / target - 1) < 0.01, ed
     assert math.isclose(ed["tensile_strength"] / 1e6, (target + 165.0) / 17.9, rel_tol=0.01)
-    assert ed["shank_modulus"] == calibrate.ED_SHANK_MODULUS and len(ed["runs"]) <= 5
-    assert all("bond_class.shank.youngs_modulus=200000000" in o and "bond_class.shank_ear.youngs_modulus=200000000" in o for o in seen)
-    fake(lambda mpa: 180.0 if mpa < 60 else 900.0)
-    assert calibrate.fit_ed("x.fmu", None)["kept_reference"]
+    assert ed["shank_modulus"] == fit.ED_SHANK_MODULUS and len(ed["runs"]) <= 5
+    assert cache.seen and all("bond_class.shank.youngs_modulus=200000000" in o
+                              and "bond_class.shank_ear.youngs_modulus=200000000" in o for o in cache.seen)
+    assert fit.fit_ed("x.fmu", LawCache(lambda mpa: 180.0 if mpa < 60 else 900.0))["kept_reference"]
 
 
-def test_pith_switches_the_runs_and_the_section_b_groups(monkeypatch, tmp_path):
+def test_pith_switches_the_runs_and_the_section_b_groups(tmp_path):
     # Off: the thesis's hollow Section B (no pith option, no core group there).
-    monkeypatch.setattr(calibrate, "PITH", False)
-    assert "pith" not in calibrate.spec("SC", 8, "coarse")
-    assert "core" not in calibrate.groups("B") and "core" in calibrate.groups("A")
+    off = Config(pith=False)
+    assert "pith" not in runs.spec(off, "SC", 8, "coarse")
+    assert "core" not in config.groups(off, "B") and "core" in config.groups(off, "A")
     # On: every run asks for the pith, Section B fits the core; a start set without a Section B
     # core starts it at the geometric mean of its Section A core factors.
-    monkeypatch.setattr(calibrate, "PITH", True)
-    assert calibrate.spec("LC", 8, "coarse").endswith("&pith=1")
-    assert calibrate.groups("B")[-2:] == ["core", "core_particles"] and calibrate.groups("A") == calibrate.GROUPS["A"]
+    cfg = Config(pith=True)
+    assert runs.spec(cfg, "LC", 8, "coarse").endswith("&pith=1")
+    assert config.groups(cfg, "B")[-2:] == ["core", "core_particles"] and config.groups(cfg, "A") == config.GROUPS["A"]
     lines = ["[interaction]", "[bond_class.shank_ear]", "tensile_strength = 45e6", "[fit]", 'command = "python -m maizedem.calibrate"']
     for p in range(1, 11):
         core = f", core = {0.1 * p}" if p <= 5 else ""
         lines.append(f"[fit.IN-{p}]\nfactors = {{ skin_transversal = 0.5{core} }}")
     start = tmp_path / "start.toml"
     start.write_text("\n".join(lines) + "\n")
-    assert not calibrate.start_has_pith(start)
-    x, _, _, _ = calibrate.previous_fit(start)
+    assert not setfile.start_has_pith(start)
+    x, _, _, _ = setfile.previous_fit(cfg, start)
     mean_a = sum(math.log(0.1 * p) for p in range(1, 6)) / 5
     for p in range(6, 11):
-        k = dict(zip(calibrate.groups("B"), x[p]))
+        k = dict(zip(config.groups(cfg, "B"), x[p]))
         assert math.isclose(k["core"], mean_a, rel_tol=1e-12) and math.isclose(k["skin_transversal"], math.log(0.5))
         assert k["skin_particles"] == 0.0  # not in the start set: the reference value
     # the overrides of the core group are the same for a Section B internode
-    e = calibrate.entries(8, {"core": 0.25})
+    e = runs.entries(State(), 8, {"core": 0.25})
     assert set(e) == {"bond_class.core.IN-8.youngs_modulus", "bond_class.core.IN-8.tensile_strength",
                       "bond_class.skin_core.IN-8.youngs_modulus", "bond_class.skin_core.IN-8.tensile_strength",
                       "material.core.IN-8.youngs_modulus"}
@@ -446,13 +446,13 @@ def test_stored_point_needs_every_metric():
     full = ([0.0], {("SC", "F", "N"): (1.2, 1.0), ("SC", "W", "J"): (1.2, 1.0)})
     short = ([1.0], {("SC", "F", "N"): (1.0, 1.0)})
     better = ([2.0], {("SC", "F", "N"): (1.1, 1.0), ("SC", "W", "J"): (0.9, 1.0)})
-    assert calibrate.best_point([short, full]) is full
-    assert calibrate.best_point([full, short, better]) is better
+    assert fit.best_point([short, full]) is full
+    assert fit.best_point([full, short, better]) is better
     # then the count within 30 %: one metric far off does not outweigh several at +100 %
     mostly_good = ([3.0], {("SC", "F", "N"): (1.05, 1.0), ("SC", "W", "J"): (5.0, 1.0), ("LC", "F", "N"): (1.1, 1.0)})
     all_double = ([4.0], {("SC", "F", "N"): (2.0, 1.0), ("SC", "W", "J"): (2.0, 1.0), ("LC", "F", "N"): (2.0, 1.0)})
-    assert calibrate.cost(mostly_good[1]) > calibrate.cost(all_double[1])
-    assert calibrate.best_point([all_double, mostly_good]) is mostly_good
+    assert fit.cost(mostly_good[1]) > fit.cost(all_double[1])
+    assert fit.best_point([all_double, mostly_good]) is mostly_good
 
 
 def test_curve_shape_is_a_ratio_of_features():
@@ -510,57 +510,56 @@ def test_partial_fit_copies_the_tables_of_internodes_it_did_not_fit():
             "[internode.IN-8.core]\nyoungs_modulus = 4.71565e+06\n\n"
             "[internode.IN-80]\nyoungs_modulus = 1\n\n[internode.IN-9]\nyoungs_modulus = 2\n\n"
             "[fit]\ncommand = \"c\"\n\n[fit.IN-8]\nfactors = { core = 1.17891 }\n")
-    assert calibrate.toml_tables(text, "internode.IN-8") == [
+    assert setfile.toml_tables(text, "internode.IN-8") == [
         "[internode.IN-8]", "source = \"x\"", "skin_particle_youngs_modulus = 5.4e+06", "",
         "[internode.IN-8.core]", "youngs_modulus = 4.71565e+06", ""]
-    assert calibrate.toml_tables(text, "fit.IN-8") == ["[fit.IN-8]", "factors = { core = 1.17891 }"]
+    assert setfile.toml_tables(text, "fit.IN-8") == ["[fit.IN-8]", "factors = { core = 1.17891 }"]
     # on the shipped set: every internode has both tables, and they parse on their own
-    shipped = (calibrate.OUT_TOML).read_text()
+    shipped = (config.OUT_TOML).read_text()
     for p in range(1, 11):
         for name in (f"internode.IN-{p}", f"fit.IN-{p}"):
-            block = calibrate.toml_tables(shipped, name)
+            block = setfile.toml_tables(shipped, name)
             assert block and block[0] == f"[{name}]", name
             tomllib.loads("\n".join(block))
 
 
 def test_tool_contact_at_reference_undoes_the_soft_skin_for_the_tool_only():
-    names = calibrate.groups("A")
+    cfg = Config()
+    names = config.groups(cfg, "A")
     i, j = names.index("skin_geometry_contact"), names.index("skin_particles")
     x = {p: [0.0] * len(names) for p in range(1, 6)}
-    x.update({p: [0.0] * len(calibrate.groups("B")) for p in range(6, 11)})
+    x.update({p: [0.0] * len(config.groups(cfg, "B")) for p in range(6, 11)})
     x[4][j] = math.log(0.0229)  # the shipped IN-4 skin E_P factor
     x[5][j] = math.log(0.001)  # 1 / 0.001 = 1000 lies beyond the group's upper bound (400)
-    out = calibrate.tool_contact_at_reference(x, [4, 5, 8])
+    out = fit.tool_contact_at_reference(cfg, x, [4, 5, 8])
     assert math.isclose(math.exp(out[4][i]), 1 / 0.0229, rel_tol=1e-12)  # E* of skin–steel back at E_P x 1
     assert math.isclose(math.exp(out[5][i]), 400.0, rel_tol=1e-12)
     assert out[4][j] == x[4][j] and out[3] == x[3] and out[8] == x[8]  # only that factor, only fitted Section A
     assert x[4][i] == 0.0  # the start is not changed in place
 
 
-def test_a_start_set_point_that_wins_is_written_back_verbatim(monkeypatch, tmp_path):
+def test_a_start_set_point_that_wins_is_written_back_verbatim(tmp_path):
     """`--tool-contact-at-reference` keeps the start set's own point as a candidate: when it is
     stored, the internode's tables are the start set's text, the fit table names every point
     and `factors_start` is the point the fit started from (the changed one)."""
-    pith = calibrate.start_has_pith(calibrate.OUT_TOML)
-    monkeypatch.setattr(calibrate, "PITH", pith)
     out = tmp_path / "set.toml"
-    monkeypatch.setattr(calibrate, "OUT_TOML", out)
+    cfg = Config(pith=setfile.start_has_pith(config.OUT_TOML), out_toml=out)
     start = REPO / "data" / "parameters" / "calibrated-coarse.toml"
     # a marker only the start set's text has: re-deriving the tables from the factors would lose it
     text = start.read_text().replace("[internode.IN-4]\n", "[internode.IN-4]\n# as the start set wrote it\n", 1)
     assert "# as the start set wrote it" in text
-    x, ec, ed, chain = calibrate.previous_fit(start)
-    monkeypatch.setattr(calibrate, "YIELD_STRAIN", calibrate.start_fit_values(start, "skin_yield_strain"))  # as main() reads them
-    moved = calibrate.tool_contact_at_reference(x, [4])
+    x, ec, ed, chain = setfile.previous_fit(cfg, start)
+    state = State(yield_strain=setfile.start_fit_values(start, "skin_yield_strain"))  # as main() reads them
+    moved = fit.tool_contact_at_reference(cfg, x, [4])
     own = {("SC", "work", "J"): (6.0, 6.27)}
     changed = {("SC", "work", "J"): (9.0, 6.27)}
     history = {4: [(x[4], own), (moved[4], changed)]}
     best = {4: history[4][0]}
-    factors = {p: dict(zip(calibrate.groups(calibrate.section(p)), x[p])) for p in range(1, 11)}
-    calibrate.write_set(factors, ec, ed, {}, history, "python -m maizedem.calibrate --test", best, "start", chain,
-                        (text, [p for p in range(1, 11) if p != 4]), [4], [4])
+    factors = {p: dict(zip(config.groups(cfg, config.section(p)), x[p])) for p in range(1, 11)}
+    setfile.write_set(cfg, state, factors, ec, ed, {}, history, "python -m maizedem.calibrate --test", best, "start", chain,
+                      (text, [p for p in range(1, 11) if p != 4]), [4], [4])
     written = out.read_text()
-    assert calibrate.toml_tables(written, "internode.IN-4") == calibrate.toml_tables(text, "internode.IN-4")
+    assert setfile.toml_tables(written, "internode.IN-4") == setfile.toml_tables(text, "internode.IN-4")
     assert "# as the start set wrote it" in written
     fit4 = tomllib.loads(written)["fit"]["IN-4"]
     assert set(k for k in fit4 if k.startswith("residuals_pct")) == {"residuals_pct_start_set_stored", "residuals_pct_start"}
@@ -569,70 +568,66 @@ def test_a_start_set_point_that_wins_is_written_back_verbatim(monkeypatch, tmp_p
     assert math.isclose(k, 1 / fit4["factors"]["skin_particles"], rel_tol=1e-5)  # the changed start
 
 
-def test_a_verbatim_internode_keeps_its_hinge_line_as_written(monkeypatch):
+def test_a_verbatim_internode_keeps_its_hinge_line_as_written():
     """An internode stored at the start set's own point, with the start set's own hinge, keeps
     its `plastic` line as written: re-deriving it from E_B read back at 6 digits moved IN-2's
     yield stress from 5.07067e7 to 5.07066e7 (a perturbation of a fracture run). A changed
     yield strain still writes the new line."""
-    start = calibrate.OUT_TOML
+    start = config.OUT_TOML
     text = start.read_text()
-    monkeypatch.setattr(calibrate, "YIELD_STRAIN", calibrate.start_fit_values(start, "skin_yield_strain"))
-    monkeypatch.setattr(calibrate, "SKIN_HARDENING", calibrate.start_fit_values(start, "skin_hardening"))
-    hinged = sorted(calibrate.YIELD_STRAIN)
+    state = State(yield_strain=setfile.start_fit_values(start, "skin_yield_strain"),
+                  skin_hardening=setfile.start_fit_values(start, "skin_hardening"))
+    hinged = sorted(state.yield_strain)
     assert hinged
     for p in hinged:
-        block = calibrate.toml_tables(text, f"internode.IN-{p}")
-        assert calibrate.with_yield(block, p, text) == block, p
+        block = setfile.toml_tables(text, f"internode.IN-{p}")
+        assert setfile.with_yield(state, block, p, text) == block, p
     p = hinged[0]
-    calibrate.YIELD_STRAIN[p] *= 2
-    block = calibrate.toml_tables(text, f"internode.IN-{p}")
-    changed = [line for line in calibrate.with_yield(block, p, text) if line.startswith("plastic")]
+    state.yield_strain[p] *= 2
+    block = setfile.toml_tables(text, f"internode.IN-{p}")
+    changed = [line for line in setfile.with_yield(state, block, p, text) if line.startswith("plastic")]
     assert len(changed) == 1 and changed[0] not in block
 
 
-def test_start_at_sets_the_named_factors_of_one_fitted_internode(monkeypatch):
+def test_start_at_sets_the_named_factors_of_one_fitted_internode():
     """`--start-at 9:skin_longitudinal=0.07,skin_longitudinal_stiffness=2`: those two factors of
     IN-9, its other groups and the other internodes from the start; the start is named in
-    START_FROM (written as `start_from`); a wrong internode, group or factor is an error."""
-    monkeypatch.setattr(calibrate, "PITH", True)
-    monkeypatch.setattr(calibrate, "START_FROM", {})
-    names = calibrate.groups("B")
-    x = {p: [0.1 * p] * len(calibrate.groups(calibrate.section(p))) for p in range(1, 11)}
-    out = calibrate.start_at(x, ["9:skin_longitudinal=0.07, skin_longitudinal_stiffness=2"], [9, 10])
+    State.start_from (written as `start_from`); a wrong internode, group or factor is an error."""
+    cfg, state = Config(pith=True), State()
+    names = config.groups(cfg, "B")
+    x = {p: [0.1 * p] * len(config.groups(cfg, config.section(p))) for p in range(1, 11)}
+    out = fit.start_at(cfg, state, x, ["9:skin_longitudinal=0.07, skin_longitudinal_stiffness=2"], [9, 10])
     i, j = names.index("skin_longitudinal"), names.index("skin_longitudinal_stiffness")
     assert math.isclose(math.exp(out[9][i]), 0.07, rel_tol=1e-12) and math.isclose(math.exp(out[9][j]), 2.0, rel_tol=1e-12)
     assert [v for k, v in enumerate(out[9]) if k not in (i, j)] == [0.9] * (len(names) - 2)
     assert out[10] == x[10] and x[9] == [0.9] * len(names)  # the start is not changed in place
-    assert calibrate.START_FROM[9] == "--start-at 9:skin_longitudinal=0.07, skin_longitudinal_stiffness=2"
+    assert state.start_from[9] == "--start-at 9:skin_longitudinal=0.07, skin_longitudinal_stiffness=2"
     for bad, why in (("8:core=0.5", "not fitted"), ("9:skin_geometry_contact=2", "not a group"),
                      ("9:core=9", "within its bounds"), ("9:core=-1", "within its bounds"), ("nine:core=1", "expected"),
                      ("9:core=x", "within its bounds")):
-        monkeypatch.setattr(calibrate, "START_FROM", {})
         with pytest.raises(SystemExit, match=why):
-            calibrate.start_at(x, [bad], [9, 10])
+            fit.start_at(cfg, State(), x, [bad], [9, 10])
     with pytest.raises(SystemExit, match="has a start already"):
-        calibrate.start_at(x, ["10:core=0.5", "10:skin_particles=0.5"], [9, 10])
+        fit.start_at(cfg, State(), x, ["10:core=0.5", "10:skin_particles=0.5"], [9, 10])
 
 
-def test_skin_yield_candidate_is_written_and_read_back(monkeypatch, tmp_path):
+def test_skin_yield_candidate_is_written_and_read_back(tmp_path):
     """`--skin-yield-strains`: a candidate stored at the start factors writes IN-4's longitudinal
     skin elastic–plastic (σ_y = ε_y E_B, the same rule as the runs' overrides), names the point
     in the fit table, and a later `--start` reads the strain back; bad strains are refused."""
-    pith = calibrate.start_has_pith(calibrate.OUT_TOML)
-    monkeypatch.setattr(calibrate, "PITH", pith)
     out = tmp_path / "set.toml"
-    monkeypatch.setattr(calibrate, "OUT_TOML", out)
-    monkeypatch.setattr(calibrate, "YIELD_STRAIN", {4: 0.045})
+    cfg = Config(pith=setfile.start_has_pith(config.OUT_TOML), out_toml=out)
+    state = State(yield_strain={4: 0.045})
     start = REPO / "data" / "parameters" / "calibrated-coarse.toml"
     text = start.read_text()
-    x, ec, ed, chain = calibrate.previous_fit(start)
+    x, ec, ed, chain = setfile.previous_fit(cfg, start)
     elastic = {("TB", "DoP", "mm"): (16.6, 6.57)}
     plastic = {("TB", "DoP", "mm"): (6.8, 6.57)}
     history = {4: [(x[4], elastic), (x[4], plastic)]}
     best = {4: history[4][1]}
-    factors = {p: dict(zip(calibrate.groups(calibrate.section(p)), x[p])) for p in range(1, 11)}
-    calibrate.write_set(factors, ec, ed, {}, history, "python -m maizedem.calibrate --test", best, "start", chain,
-                        (text, [p for p in range(1, 11) if p != 4]), [], [], {4: ["skin_yield_0p045"]})
+    factors = {p: dict(zip(config.groups(cfg, config.section(p)), x[p])) for p in range(1, 11)}
+    setfile.write_set(cfg, state, factors, ec, ed, {}, history, "python -m maizedem.calibrate --test", best, "start", chain,
+                      (text, [p for p in range(1, 11) if p != 4]), [], [], {4: ["skin_yield_0p045"]})
     written = tomllib.loads(out.read_text())
     sl = written["internode"]["IN-4"]["skin_longitudinal"]
     assert math.isclose(sl["plastic"]["yield_stress"], 0.045 * sl["youngs_modulus"], rel_tol=1e-5)
@@ -641,69 +636,66 @@ def test_skin_yield_candidate_is_written_and_read_back(monkeypatch, tmp_path):
     fit4 = written["fit"]["IN-4"]
     assert fit4["skin_yield_strain"] == 0.045
     assert set(k for k in fit4 if k.startswith("residuals_pct")) == {"residuals_pct_start", "residuals_pct_skin_yield_0p045_stored"}
-    assert calibrate.start_fit_values(out, "skin_yield_strain") == {**calibrate.start_fit_values(start, "skin_yield_strain"), 4: 0.045}  # the others kept
+    assert setfile.start_fit_values(out, "skin_yield_strain") == {**setfile.start_fit_values(start, "skin_yield_strain"), 4: 0.045}  # the others kept
     k4 = {g: math.exp(v) for g, v in factors[4].items()}
-    y = calibrate.entries(4, k4)["bond_class.skin_longitudinal.IN-4.yield_stress"]
+    y = runs.entries(state, 4, k4)["bond_class.skin_longitudinal.IN-4.yield_stress"]
     assert math.isclose(y, sl["plastic"]["yield_stress"], rel_tol=1e-5)
-    assert "yield_stress" not in "".join(calibrate.entries(4, k4, yield_strain=0.0))  # 0 = elastic
+    assert "yield_stress" not in "".join(runs.entries(state, 4, k4, yield_strain=0.0))  # 0 = elastic
     for argv, why in ((["--skin-yield-strains", "0.045"], "needs --start"),
                       (["--start", str(start), "--skin-yield-strains", "0.045,x"], "give yield strains"),
                       (["--start", str(start), "--skin-yield-strains", "0.045,1.5"], "between 0 and 1"),
                       (["--start", str(start), "--skin-yield-strains", "0.045", "--start-at", "4:core=1"], "a step of its own")):
         with pytest.raises(SystemExit, match=why):
-            calibrate.main(argv)
+            cli.main(argv)
 
 
-def test_softening_hinge_is_tried_written_and_read_back(monkeypatch, tmp_path):
+def test_softening_hinge_is_tried_written_and_read_back(tmp_path):
     """`--try 9:skin_yield_strain=0.015,skin_hardening=-0.1`: the candidate carries the plastic
     modulus, its runs get H = h E_B (the same E_B as σ_y), the written set has it in IN-9's
     plastic line and `skin_hardening` in its fit table, a later `--start` reads it back; a
     modulus at or below −E_B, or a hardening without a yield, is refused."""
-    pith = calibrate.start_has_pith(calibrate.OUT_TOML)
-    monkeypatch.setattr(calibrate, "PITH", pith)
-    monkeypatch.setattr(calibrate, "TRIED", {})
-    monkeypatch.setattr(calibrate, "YIELD_STRAIN", {})
-    monkeypatch.setattr(calibrate, "SKIN_HARDENING", {})
+    out = tmp_path / "set.toml"
+    cfg = Config(pith=setfile.start_has_pith(config.OUT_TOML), out_toml=out)
+    state = State()  # the test's start: elastic
     start = REPO / "data" / "parameters" / "calibrated-coarse.toml"
-    x, ec, ed, chain = calibrate.previous_fit(start)
-    c = calibrate.candidate_points(x, [], ["9:skin_yield_strain=0.015,skin_hardening=-0.1"], [9])
+    x, ec, ed, chain = setfile.previous_fit(cfg, start)
+    c = fit.candidate_points(cfg, state, x, [], ["9:skin_yield_strain=0.015,skin_hardening=-0.1"], [9])
     assert c[9] == [("try_1", x[9], 0.015, -0.1)]
     for bad, why in (("9:skin_yield_strain=0.015,skin_hardening=-1", "above -1"),
                      ("9:skin_hardening=-0.1", "needs a yield strain")):  # the test's start: elastic
         with pytest.raises(SystemExit, match=why):
-            calibrate.candidate_points(x, [], [bad], [9])
-    k9 = {g: math.exp(v) for g, v in zip(calibrate.groups(calibrate.section(9)), x[9])}
-    e = calibrate.entries(9, k9, yield_strain=0.015, hardening=-0.1)
+            fit.candidate_points(cfg, state, x, [], [bad], [9])
+    k9 = {g: math.exp(v) for g, v in zip(config.groups(cfg, config.section(9)), x[9])}
+    e = runs.entries(state, 9, k9, yield_strain=0.015, hardening=-0.1)
     e_b = e["bond_class.skin_longitudinal.IN-9.youngs_modulus"]
     assert math.isclose(e["bond_class.skin_longitudinal.IN-9.yield_stress"], 0.015 * e_b, rel_tol=1e-12)
     assert math.isclose(e["bond_class.skin_longitudinal.IN-9.hardening_modulus"], -0.1 * e_b, rel_tol=1e-12)
-    assert not any("hardening" in k for k in calibrate.entries(9, k9, yield_strain=0.0, hardening=-0.1))  # elastic
-    assert not any("hardening" in k for k in calibrate.entries(9, k9, yield_strain=0.015))  # perfectly plastic
+    assert not any("hardening" in k for k in runs.entries(state, 9, k9, yield_strain=0.0, hardening=-0.1))  # elastic
+    assert not any("hardening" in k for k in runs.entries(state, 9, k9, yield_strain=0.015))  # perfectly plastic
 
-    out = tmp_path / "set.toml"
-    monkeypatch.setattr(calibrate, "OUT_TOML", out)
-    monkeypatch.setattr(calibrate, "YIELD_STRAIN", {**calibrate.start_fit_values(start, "skin_yield_strain"), 9: 0.015})
-    monkeypatch.setattr(calibrate, "SKIN_HARDENING", {9: -0.1})
+    # stored: IN-9 with the tried hinge (the candidate step's choice), the others' hinges from the start set
+    state.yield_strain.update({**setfile.start_fit_values(start, "skin_yield_strain"), 9: 0.015})
+    state.skin_hardening.update({9: -0.1})
     history = {9: [(x[9], {("TB", "DoP", "mm"): (29.4, 4.5)}), (x[9], {("TB", "DoP", "mm"): (5.0, 4.5)})]}
-    factors = {p: dict(zip(calibrate.groups(calibrate.section(p)), x[p])) for p in range(1, 11)}
-    calibrate.write_set(factors, ec, ed, {}, history, "python -m maizedem.calibrate --test", {9: history[9][1]}, "start",
-                        chain, (start.read_text(), [p for p in range(1, 11) if p != 9]), [], [9], {9: ["try_1"]})
+    factors = {p: dict(zip(config.groups(cfg, config.section(p)), x[p])) for p in range(1, 11)}
+    setfile.write_set(cfg, state, factors, ec, ed, {}, history, "python -m maizedem.calibrate --test", {9: history[9][1]},
+                      "start", chain, (start.read_text(), [p for p in range(1, 11) if p != 9]), [], [9], {9: ["try_1"]})
     written = tomllib.loads(out.read_text())
     pl = written["internode"]["IN-9"]["skin_longitudinal"]["plastic"]
     e_b = written["internode"]["IN-9"]["skin_longitudinal"]["youngs_modulus"]
     assert math.isclose(pl["yield_stress"], 0.015 * e_b, rel_tol=1e-5)
     assert math.isclose(pl["hardening_modulus"], -0.1 * e_b, rel_tol=1e-5)
     assert written["fit"]["IN-9"]["skin_hardening"] == -0.1
-    assert calibrate.start_fit_values(out, "skin_hardening") == {**calibrate.start_fit_values(start, "skin_hardening"), 9: -0.1}
-    assert calibrate.start_fit_values(out, "skin_yield_strain")[9] == 0.015
+    assert setfile.start_fit_values(out, "skin_hardening") == {**setfile.start_fit_values(start, "skin_hardening"), 9: -0.1}
+    assert setfile.start_fit_values(out, "skin_yield_strain")[9] == 0.015
 
 
 def test_shipped_plastic_skins_follow_their_yield_strains():
     """Every internode of the shipped set with a `skin_yield_strain` has σ_y = ε_y E_B in its
     longitudinal skin table, and the others are elastic."""
-    shipped = tomllib.loads(calibrate.OUT_TOML.read_text())
-    strains = calibrate.start_fit_values(calibrate.OUT_TOML, "skin_yield_strain")
-    hardening = calibrate.start_fit_values(calibrate.OUT_TOML, "skin_hardening")
+    shipped = tomllib.loads(config.OUT_TOML.read_text())
+    strains = setfile.start_fit_values(config.OUT_TOML, "skin_yield_strain")
+    hardening = setfile.start_fit_values(config.OUT_TOML, "skin_hardening")
     assert set(hardening) <= set(strains)  # a hardening only with a yield
     for p in range(1, 11):
         sl = shipped["internode"][f"IN-{p}"]["skin_longitudinal"]
@@ -715,16 +707,15 @@ def test_shipped_plastic_skins_follow_their_yield_strains():
             assert "plastic" not in sl, p
 
 
-def test_try_points_are_candidates_with_their_own_factors_and_yield(monkeypatch):
+def test_try_points_are_candidates_with_their_own_factors_and_yield():
     """`--try 9:core=0.425,skin_yield_strain=0.03` and `--skin-yield-strains 0.045`: IN-9's
     candidates are the grid point at its start factors, then the tried point (core set, the
-    other groups from the start), named in TRIED; a tried strain outside 0…1 or a group of
+    other groups from the start), named in State.tried; a tried strain outside 0…1 or a group of
     the other section is refused."""
-    monkeypatch.setattr(calibrate, "PITH", True)
-    monkeypatch.setattr(calibrate, "TRIED", {})
-    names = calibrate.groups("B")
-    x = {p: [0.1 * p] * len(calibrate.groups(calibrate.section(p))) for p in range(1, 11)}
-    c = calibrate.candidate_points(x, [0.045], ["9:core=0.425,skin_yield_strain=0.03", "9:skin_particles=0.5"], [9, 10])
+    cfg, state = Config(pith=True), State()
+    names = config.groups(cfg, "B")
+    x = {p: [0.1 * p] * len(config.groups(cfg, config.section(p))) for p in range(1, 11)}
+    c = fit.candidate_points(cfg, state, x, [0.045], ["9:core=0.425,skin_yield_strain=0.03", "9:skin_particles=0.5"], [9, 10])
     assert [n for n, *_ in c[9]] == ["skin_yield_0p045", "try_1", "try_2"]
     assert [n for n, *_ in c[10]] == ["skin_yield_0p045"] and c[10][0][1] == x[10] and c[10][0][2:] == (0.045, None)
     _, x1, e1, h1 = c[9][1]
@@ -732,11 +723,11 @@ def test_try_points_are_candidates_with_their_own_factors_and_yield(monkeypatch)
     assert math.isclose(math.exp(x1[i]), 0.425, rel_tol=1e-12) and e1 == 0.03
     assert [v for k, v in enumerate(x1) if k != i] == [0.9] * (len(names) - 1)
     assert h1 is None and c[9][2][2:] == (None, None)  # not given: the start set's
-    assert calibrate.TRIED[9] == {"try_1": "9:core=0.425,skin_yield_strain=0.03", "try_2": "9:skin_particles=0.5"}
+    assert state.tried[9] == {"try_1": "9:core=0.425,skin_yield_strain=0.03", "try_2": "9:skin_particles=0.5"}
     for bad, why in (("9:skin_yield_strain=1.2", "a strain from 0"), ("9:skin_geometry_contact=2", "not a group"),
                      ("4:core=0.5", "not fitted")):
         with pytest.raises(SystemExit, match=why):
-            calibrate.candidate_points(x, [], [bad], [9, 10])
+            fit.candidate_points(cfg, state, x, [], [bad], [9, 10])
 
 
 def test_edem_compare_reports_dc_peak_sampled_and_every_step():
