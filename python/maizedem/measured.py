@@ -1,5 +1,6 @@
 """The thesis's measurements (data/measurements.toml) per internode: the quoted means at
-p = 1 and p = 10, the printed fits for the rest (SPEC section 5)."""
+p = 1 and p = 10, the printed fits for the rest (SPEC section 5); and the data files the
+Python side reads them with (the plant, data/plant.toml; the apparatus, data/apparatus.toml)."""
 
 import math
 import pathlib
@@ -15,6 +16,7 @@ def load(name):
 
 MEAS = load("measurements.toml")
 PLANT = load("plant.toml")
+APPARATUS = load("apparatus.toml")
 
 
 def fit(entry, x):
@@ -86,8 +88,9 @@ def metrics_table():
     t[("CB", "DoP", "mm")] = {0: (fit(cb["DoP_vs_d_e1"], d_e1), f"Eq. 4.25 at d_e1 = {d_e1} mm")}
     t[("ED", "F_detach", "N")] = {0: (MEAS["ED"]["pooled_mean_N"], "4.2.6 pooled mean (n = 20)")}
     ec = MEAS["EC"]
+    drop_mm = float(APPARATUS["EC"]["drop_height_mm"])  # H (3.5: a 1 m drop)
     for sheet, key in (("steel", "steel"), ("polyethylene", "PE")):
         for orient in ("axial", "radial"):
             cr = ec[f"{key}_{orient}_mean"]
-            t[("EC", f"bounce_{sheet}_{orient}", "mm")] = {0: (1000.0 * cr * cr, f"4.2.6: CR = {cr} (h = CR² H)")}
+            t[("EC", f"bounce_{sheet}_{orient}", "mm")] = {0: (drop_mm * cr * cr, f"4.2.6: CR = {cr} (h = CR² H)")}
     return t

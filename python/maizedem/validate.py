@@ -25,8 +25,11 @@ import numpy as np
 
 from . import fmu, measured
 
-PRELOAD = {"SC": 2.0, "LC": 5.0, "TB": 2.0, "CB": 2.0}
-STROKE_TB_M = 0.030
+# The apparatus (data/apparatus.toml, 3.5): the preload (N) from which a test's displacement
+# counts, the compression κ = s / d at which SC and LC end, TB's stroke (m) after the preload.
+PRELOAD = {e: float(measured.APPARATUS[e]["preload_N"]) for e in ("SC", "LC", "TB", "CB")}
+KAPPA_END = {e: float(measured.APPARATUS[e]["kappa_end"]) for e in ("SC", "LC")}
+STROKE_TB_M = measured.APPARATUS["TB"]["stroke_mm"] / 1000.0
 
 
 def fitted_seeds(set_name):
@@ -78,10 +81,10 @@ def vtk_stem(vtk_dir, spec):
 
 def feature_end_m(spec):
     """Tool displacement after the preload (m) at which the features of `spec` end (SC, LC:
-    κ = 0.75; TB: the 30 mm stroke), or None where they need the whole run."""
+    κ = 0.75, KAPPA_END; TB: the 30 mm stroke, STROKE_TB_M), or None where they need the whole run."""
     exp = spec.split("?")[0]
     if exp in ("SC", "LC"):
-        return 0.75 * measured.virtual_diameter_mm(int(spec.split("internode=")[1].split("&")[0])) * 1e-3
+        return KAPPA_END[exp] * measured.virtual_diameter_mm(int(spec.split("internode=")[1].split("&")[0])) * 1e-3
     return STROKE_TB_M if exp == "TB" else None
 
 
@@ -160,8 +163,8 @@ def features(exp, p, run):
         s0, m = after_preload(s, f, PRELOAD[exp])
         if s0 is not None:
             ss, ff = s0[m], f[m]
-            out[("F_kappa_0.75" if exp == "SC" else "F_max", "N")] = value_at(ss, ff, 0.75 * d)
-            out[("work", "J")] = work_to(ss, ff, 0.75 * d)
+            out[("F_kappa_0.75" if exp == "SC" else "F_max", "N")] = value_at(ss, ff, KAPPA_END[exp] * d)
+            out[("work", "J")] = work_to(ss, ff, KAPPA_END[exp] * d)
             if exp == "LC":
                 band = (ss >= 0.30 * d) & (ss <= 0.45 * d)
                 out[("F_constant", "N")] = float(ff[band].mean()) if band.any() else float("nan")
@@ -234,7 +237,7 @@ def plots(out, runs, table, metrics):
                 continue
             for p, (v, _) in vals.items():
                 if exp in ("SC", "LC") and q in ("F_kappa_0.75", "F_max"):
-                    x = 0.75 * measured.virtual_diameter_mm(p)
+                    x = KAPPA_END[exp] * measured.virtual_diameter_mm(p)
                     ax.plot([x], [v], "kx")
                 elif exp == "TB" and q == "F_max":
                     ax.plot([0], [v], "k_", ms=12)
@@ -299,7 +302,7 @@ def curve_shape(metrics):
         row = {"internode": p}
         sc = [by.get(("SC", p, q)) for q in ("work", "F_kappa_0.75")]
         if all(sc):
-            scale = 0.75 * measured.virtual_diameter_mm(p) * 1e-3
+            scale = KAPPA_END["SC"] * measured.virtual_diameter_mm(p) * 1e-3
             row["SC_fullness"] = [sc[0][k] / (sc[1][k] * scale) for k in ("measured", "simulated")]
         lc = [by.get(("LC", p, q)) for q in ("F_constant", "F_max")]
         if all(lc):
