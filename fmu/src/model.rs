@@ -20,7 +20,8 @@ use std::ffi::{CStr, CString};
 use std::path::Path;
 use std::sync::OnceLock;
 
-use maizedem_lab::{Run, Scenario};
+use maizedem_lab::spec::Source;
+use maizedem_lab::{catalogue, verify, Run, RunSpec};
 
 use crate::fmi2::log::Logger;
 use crate::fmi2::spec::{
@@ -377,40 +378,22 @@ fn core_failure(what: &str, e: impl std::fmt::Display) -> Failure {
     Failure::error(format!("{what}: {e}"))
 }
 
-/// Parse `name=value;name=value` (also newline separated; blanks ignored).
-fn parse_overrides(text: &str) -> Result<Vec<(String, f64)>, Failure> {
-    let mut out = Vec::new();
-    for item in text.split([';', '\n']) {
-        let item = item.trim();
-        if item.is_empty() {
-            continue;
-        }
-        let Some((n, v)) = item.split_once('=') else {
-            return Err(Failure::error(format!("overrides: entry '{item}' is not name=value")));
-        };
-        let (n, v) = (n.trim(), v.trim());
-        let x: f64 = v
-            .parse()
-            .map_err(|_| Failure::error(format!("overrides: value '{v}' of '{n}' is not a number")))?;
-        out.push((n.to_string(), x));
-    }
-    Ok(out)
+/// The lab's run specification of these parameters (the override grammar is the lab's).
+fn run_spec(p: &Params) -> Result<RunSpec, Failure> {
+    let overrides = RunSpec::parse_overrides(&p.overrides).map_err(|e| core_failure("overrides", e))?;
+    Ok(RunSpec {
+        source: Source::Name(p.scenario.clone()),
+        overrides,
+        seed: (p.seed >= 0).then_some(p.seed as u64),
+        dt: (p.dt > 0.0).then_some(p.dt),
+    })
 }
 
 fn build(p: &Params, inputs: &mut [f64; INPUT_SLOTS], set: &[bool; INPUT_SLOTS], log: &Logger) -> Result<(Built, Status), Failure> {
-    let mut sc = Scenario::load(&p.scenario).map_err(|e| core_failure(&format!("scenario '{}'", p.scenario), e))?;
+    let sc = run_spec(p)?.scenario().map_err(|e| core_failure(&format!("scenario '{}'", p.scenario), e))?;
     let name = sc.name().to_string();
-    if p.seed >= 0 {
-        sc.set_seed(p.seed as u64);
-    }
-    if p.dt > 0.0 {
-        sc.set_parameter("numerics.dt", p.dt).map_err(|e| core_failure(&format!("scenario '{name}': dt = {}", p.dt), e))?;
-    }
-    for (n, v) in parse_overrides(&p.overrides)? {
-        sc.set_parameter(&n, v).map_err(|e| core_failure(&format!("scenario '{name}': override {n} = {v}"), e))?;
-    }
     let mut status = Status::Ok;
-    let checks = match sc.checks() {
+    let checks = match verify::checks(&sc) {
         Ok(c) => c,
         Err(e) => {
             log.warning(format_args!("scenario '{name}': analytic checks unavailable: {e}"));
@@ -418,7 +401,7 @@ fn build(p: &Params, inputs: &mut [f64; INPUT_SLOTS], set: &[bool; INPUT_SLOTS],
             Vec::new()
         }
     };
-    let mut run = sc.build().map_err(|e| core_failure(&format!("scenario '{name}' cannot be built"), e))?;
+    let mut run = Run::build(&sc).map_err(|e| core_failure(&format!("scenario '{name}' cannot be built"), e))?;
 
     let in_specs = sc.inputs();
     let outs = sc.outputs();
@@ -556,7 +539,7 @@ impl Model for MaizeLab {
 
     fn info() -> ModelInfo {
         static STOP: OnceLock<Option<f64>> = OnceLock::new();
-        let stop = *STOP.get_or_init(|| Scenario::builtin(DEFAULT_SCENARIO).ok().map(|s| s.duration()));
+        let stop = *STOP.get_or_init(|| catalogue::builtin(DEFAULT_SCENARIO).ok().map(|s| s.duration()));
         ModelInfo {
             model_name: "MaizeLab",
             model_identifier: "MaizeLab",
@@ -619,11 +602,15 @@ impl Model for MaizeLab {
             return Err(StepFailure { failure: Failure::error("no scenario is built"), reached: t });
         };
         let dt = b.run.dt();
-        let n = (h / dt - 1e-9).ceil();
-        if !(n <= max as f64) {
+        let needed = match b.run.substeps(h) {
+            Ok((n, _)) if n <= max as u64 => None,
+            Ok((n, _)) => Some(format!("needs {n:e} sub-steps")),
+            Err(e) => Some(e.to_string()),
+        };
+        if let Some(why) = needed {
             return Err(StepFailure {
                 failure: Failure::discard(format!(
-                    "communicationStepSize = {h:e} s needs {n:e} sub-steps of dt = {dt:e} s, more than max_substeps = {max}; step refused, nothing computed (the FMU stays at t = {t} s; roll back with fmi2SetFMUstate and use shorter steps)"
+                    "communicationStepSize = {h:e} s {why} of dt = {dt:e} s, more than max_substeps = {max}; step refused, nothing computed (the FMU stays at t = {t} s; roll back with fmi2SetFMUstate and use shorter steps)"
                 )),
                 reached: t,
             });
@@ -792,7 +779,7 @@ impl Model for MaizeLab {
                 self.scenario_c = cstring(value);
             }
             Slot::Overrides => {
-                parse_overrides(value)?;
+                RunSpec::parse_overrides(value).map_err(|e| core_failure("overrides", e))?;
                 self.p.overrides = value.to_string();
                 self.overrides_c = cstring(value);
             }

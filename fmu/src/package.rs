@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
-use maizedem_lab::Scenario;
+use maizedem_lab::catalogue;
 
 use crate::fmi2::log::CATEGORIES;
 use crate::fmi2::spec::Model;
@@ -125,8 +125,8 @@ fn documentation() -> String {
     );
     h.push_str(&xml::html_variable_table::<MaizeLab>());
     let _ = writeln!(h, "<h2>Built-in scenarios</h2>\n<table><tr><th>scenario</th><th>description</th><th>duration (s)</th><th>inputs</th><th>probes</th></tr>");
-    for name in Scenario::builtin_names() {
-        match Scenario::builtin(name) {
+    for name in catalogue::builtin_names() {
+        match catalogue::builtin(name) {
             Ok(s) => {
                 let ins: Vec<String> = s.inputs().iter().enumerate().map(|(i, x)| format!("input_{} = {} ({})", i + 1, x.name, x.unit)).collect();
                 let std = [

@@ -31,6 +31,13 @@ impl fmt::Display for LabError {
 
 impl std::error::Error for LabError {}
 
+impl LabError {
+    /// An inconsistent scenario or value, with its message.
+    pub fn invalid(message: impl Into<String>) -> LabError {
+        LabError::Invalid(message.into())
+    }
+}
+
 impl From<maizedem_core::Error> for LabError {
     fn from(e: maizedem_core::Error) -> Self {
         LabError::Core(e)

@@ -14,7 +14,7 @@ fn recorded_detachment_force_is_in_the_measured_interval() {
     let ed = &measured["ED"];
     let (mean, ci) = (ed["pooled_mean_N"].as_float().unwrap(), ed["pooled_ci95_N"].as_float().unwrap());
     let s = Scenario::from_file(experiment::build("ED", &Options::parse("resolution=coarse").unwrap()).unwrap()).unwrap();
-    let mut r = s.build().unwrap();
+    let mut r = maizedem_lab::Run::build(&s).unwrap();
     r.advance(s.duration()).unwrap();
     let out = |n: &str| r.output(r.output_index(n).unwrap()).unwrap();
     let (recorded, instant, at) = (out("detachment_force"), out("detachment_force_instant"), out("detachment_displacement"));

@@ -8,7 +8,7 @@
 
 use std::fmt::Write as _;
 
-use maizedem_lab::Scenario;
+
 
 /// Experiments at the default (coarse) resolution and set, each stepped `steps` sub-steps of
 /// its own time step in 8 communication steps: long enough to load the specimen, short
@@ -38,9 +38,9 @@ fn record(line: &mut String, name: &str, run: &maizedem_lab::Run) {
 
 fn current() -> String {
     let mut out = String::new();
-    for name in Scenario::builtin_names() {
-        let s = Scenario::builtin(name).unwrap();
-        let mut run = s.build().unwrap_or_else(|e| panic!("{name}: {e}"));
+    for name in maizedem_lab::catalogue::builtin_names() {
+        let s = maizedem_lab::catalogue::builtin(name).unwrap();
+        let mut run = maizedem_lab::Run::build(&s).unwrap_or_else(|e| panic!("{name}: {e}"));
         let h = s.duration() / 10.0;
         for _ in 0..10 {
             run.advance(h).unwrap_or_else(|e| panic!("{name}: {e}"));
@@ -48,8 +48,8 @@ fn current() -> String {
         record(&mut out, name, &run);
     }
     for &(name, steps) in EXPERIMENTS {
-        let s = Scenario::load(name).unwrap_or_else(|e| panic!("{name}: {e}"));
-        let mut run = s.build().unwrap_or_else(|e| panic!("{name}: {e}"));
+        let s = maizedem_lab::load(name).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let mut run = maizedem_lab::Run::build(&s).unwrap_or_else(|e| panic!("{name}: {e}"));
         let h = run.dt() * (steps / 8) as f64;
         for _ in 0..8 {
             run.advance(h).unwrap_or_else(|e| panic!("{name}: {e}"));

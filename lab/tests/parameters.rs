@@ -5,7 +5,7 @@ use maizedem_lab::Scenario;
 
 #[test]
 fn every_listed_parameter_round_trips_by_name() {
-    let mut s = Scenario::load("SC?internode=4").unwrap();
+    let mut s = maizedem_lab::load("SC?internode=4").unwrap();
     let params = s.parameters();
     assert!(params.iter().any(|p| p.name == "bond_class.skin_transversal.IN-4.youngs_modulus"));
     assert!(params.iter().any(|p| p.name.starts_with("interaction.skin.IN-4.")));
@@ -26,7 +26,7 @@ fn every_listed_parameter_round_trips_by_name() {
 
 #[test]
 fn unknown_or_malformed_names_are_refused_and_change_nothing() {
-    let mut s = Scenario::load("SC?internode=4").unwrap();
+    let mut s = maizedem_lab::load("SC?internode=4").unwrap();
     let before: Vec<f64> = s.parameters().iter().map(|p| p.value).collect();
     for bad in ["numerics", "numerics.dt.extra", "material.youngs_modulus", "bond_class.nope.youngs_modulus", "interaction.skin.IN-4.steel.restitution.x", "scenario.duration.x", "load.x"] {
         assert!(s.set_parameter(bad, 1.0).is_err(), "{bad} accepted");
@@ -38,7 +38,7 @@ fn unknown_or_malformed_names_are_refused_and_change_nothing() {
 #[test]
 fn a_plastic_bond_class_switches_its_axial_and_bending_flow_by_name() {
     // IN-4's longitudinal skin is elastic–plastic in the default (calibrated) set
-    let mut s = Scenario::load("TB?internode=4").unwrap();
+    let mut s = maizedem_lab::load("TB?internode=4").unwrap();
     let get = |s: &Scenario, n: &str| s.parameters().into_iter().find(|q| q.name == n).map(|q| q.value);
     let axial = "bond_class.skin_longitudinal.IN-4.plastic_axial";
     let bending = "bond_class.skin_longitudinal.IN-4.plastic_bending";

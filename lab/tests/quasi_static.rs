@@ -14,7 +14,7 @@
 //!
 //! `cargo test -p maizedem-lab --test quasi_static -- --nocapture` prints the figures.
 
-use maizedem_lab::experiment::{self, apparatus, number, Options};
+use maizedem_lab::experiment::{self, common::{apparatus, number}, Options};
 use maizedem_lab::plant::{internode_geometry, PlantData, Resolution};
 use maizedem_lab::Scenario;
 
@@ -89,7 +89,7 @@ fn run(name: &str, internode: usize, rate: f64, fraction: f64, seed: u64) -> Cur
         s.set_parameter("scenario.duration", d).unwrap();
     }
     let t0 = std::time::Instant::now();
-    let mut r = s.build().unwrap();
+    let mut r = maizedem_lab::Run::build(&s).unwrap();
     let idx = |n: &str| r.output_index(n).unwrap_or_else(|| panic!("{name}: no output {n}"));
     let (is, ifo, iq, ip) = (idx("tool_displacement"), idx("tool_force"), idx("quasi_static_index"), idx("peak_force"));
     let mut c = Curve { s: Vec::new(), f: Vec::new(), qsi: Vec::new(), peak_every_step: 0.0, secs: 0.0 };
@@ -233,10 +233,10 @@ fn stalk_experiments_build() {
     for name in ["SC", "LC", "TB"] {
         for p in [1, 4, 10] {
             let spec = format!("{name}?internode={p}&rate=1000&mass=2");
-            let s = Scenario::load(&spec).unwrap();
+            let s = maizedem_lab::load(&spec).unwrap();
             assert!(s.name().starts_with(&format!("{name}?internode={p}&resolution=coarse&set=calibrated-coarse&rate=1000&mass=2")), "{}", s.name());
             assert!(s.description().contains("× rate 1000") && s.description().contains("density scale 2"), "{}", s.description());
-            let mut r = s.build().unwrap();
+            let mut r = maizedem_lab::Run::build(&s).unwrap();
             r.step(1).unwrap();
             let out = |n: &str| r.output(r.output_index(n).unwrap()).unwrap();
             assert_eq!(out("tool_force"), 0.0, "{spec}: the tool touches the sample at the start");

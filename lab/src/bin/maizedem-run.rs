@@ -12,7 +12,7 @@
 
 use std::io::Write;
 
-use maizedem_lab::Scenario;
+use maizedem_lab::{Run, RunSpec};
 
 fn fail(msg: impl std::fmt::Display) -> ! {
     eprintln!("maizedem-run: {msg}");
@@ -33,8 +33,7 @@ fn main() {
             "--csv" => csv = Some(value("--csv")),
             "--param" => {
                 let kv = value("--param");
-                let (k, v) = kv.split_once('=').unwrap_or_else(|| fail(format!("--param takes NAME=VALUE, got '{kv}'")));
-                params.push((k.to_string(), v.parse().unwrap_or_else(|_| fail(format!("--param {k}: '{v}' is not a number")))));
+                params.extend(RunSpec::parse_overrides(&kv).unwrap_or_else(|e| fail(format!("--param takes NAME=VALUE: {e}"))));
             }
             "--list-params" => list_params = true,
             "-h" | "--help" => {
@@ -46,10 +45,7 @@ fn main() {
         }
     }
     let spec = spec.unwrap_or_else(|| fail("give a scenario (built-in name, experiment or .toml path)"));
-    let mut s = Scenario::load(&spec).unwrap_or_else(|e| fail(e));
-    for (k, v) in &params {
-        s.set_parameter(k, *v).unwrap_or_else(|e| fail(e));
-    }
+    let s = RunSpec { overrides: params, ..RunSpec::named(&spec) }.scenario().unwrap_or_else(|e| fail(e));
     if list_params {
         for p in s.parameters() {
             println!("{} = {:e} {} ({})", p.name, p.value, p.unit, p.description);
@@ -58,7 +54,7 @@ fn main() {
     }
     println!("{}: {}", s.name(), s.description());
     let t0 = std::time::Instant::now();
-    let mut run = s.build().unwrap_or_else(|e| fail(e));
+    let mut run = Run::build(&s).unwrap_or_else(|e| fail(e));
     let w = run.world();
     println!("particles {}, bonds {}, dt {:e} s, built in {:.2} s", w.particles().len(), w.bonds().len(), run.dt(), t0.elapsed().as_secs_f64());
     let names: Vec<String> = run.output_names().to_vec();

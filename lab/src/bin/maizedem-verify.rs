@@ -1,14 +1,14 @@
 //! Runs every built-in verification scenario and prints analytic vs simulated.
 //! Exit status 1 when any check fails.
 
-use maizedem_lab::{verify, Scenario};
+use maizedem_lab::{catalogue, verify};
 
 fn main() {
     let mut failed = 0;
     println!("{:<18} {:<26} {:>14} {:>14} {:>10} {:>10}  result", "scenario", "output", "analytic", "simulated", "error", "tolerance");
-    for name in Scenario::builtin_names() {
+    for name in catalogue::builtin_names() {
         let t0 = std::time::Instant::now();
-        let outcomes = Scenario::builtin(name).and_then(|s| verify::run_checks(&s));
+        let outcomes = catalogue::builtin(name).and_then(|s| verify::run_checks(&s));
         match outcomes {
             Ok(list) => {
                 for o in list {

@@ -25,7 +25,7 @@
 //! Probes: peak force (running max of `tool_force`; the end `tool_force` over it is the
 //! ultimate/peak ratio φ of 4.2.4), the quasi-static index.
 
-use super::{apparatus, number, probe, quasi_static_probe, Options};
+use super::common::{apparatus, number, probe, quasi_static_probe, Options};
 use crate::error::{LabError, Result};
 use crate::plant::{segment, Layout, ParameterSet, PartKind};
 use crate::scenario::{GeometryDef, Meta, MotionDef, Numerics, OutputDef, ScenarioFile, ShapeDef};
@@ -93,7 +93,7 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
         o.set
     );
     let mut f = seg.scenario_file(Meta { name, description, duration, tool: Some("tool".into()), tool_axis: Some([0.0, 0.0, -1.0]) });
-    f.numerics = Numerics { dt: 0.0, dt_safety: DT_SAFETY, gravity: [0.0; 3], density_scale: o.mass, seed: o.seed, mesh_contacts: set.mesh_contacts().into(), ..Numerics::default() };
+    f.numerics = Numerics { dt: 0.0, dt_safety: DT_SAFETY, gravity: [0.0; 3], density_scale: o.mass, seed: o.seed, mesh_contacts: set.mesh_contacts(), ..Numerics::default() };
     f.geometry = vec![GeometryDef {
         name: "tool".into(),
         material: steel.name.clone(),

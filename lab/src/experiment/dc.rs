@@ -38,7 +38,7 @@
 
 use std::f64::consts::PI;
 
-use super::{apparatus, number, probe, quasi_static_probe, Options};
+use super::common::{apparatus, number, probe, quasi_static_probe, Options};
 use crate::error::{LabError, Result};
 use crate::plant::{internode_sample, ParameterSet};
 use crate::scenario::{GeometryDef, Meta, MotionDef, Numerics, OutputDef, ScenarioFile, ShapeDef};
@@ -237,7 +237,7 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
         o.set
     );
     let mut f = seg.scenario_file(Meta { name, description, duration, tool: Some("blade".into()), tool_axis: Some([0.0, 0.0, -1.0]) });
-    f.numerics = Numerics { dt: 0.0, dt_safety: DT_SAFETY, gravity: [0.0; 3], density_scale: o.mass, seed: o.seed, mesh_contacts: set.mesh_contacts().into(), ..Numerics::default() };
+    f.numerics = Numerics { dt: 0.0, dt_safety: DT_SAFETY, gravity: [0.0; 3], density_scale: o.mass, seed: o.seed, mesh_contacts: set.mesh_contacts(), ..Numerics::default() };
     f.geometry = vec![
         GeometryDef { name: "blade".into(), material: steel.name.clone(), position: [x_c, 0.0, z0], velocity: [0.0, 0.0, -speed], angular_velocity: [0.0; 3], shapes: blade.shapes(width) },
         GeometryDef { name: "supports".into(), material: steel.name.clone(), position: [0.0; 3], velocity: [0.0; 3], angular_velocity: [0.0; 3], shapes: supports(x_c, half_gap, -r_out) },
@@ -258,7 +258,7 @@ pub const DT_SAFETY: f64 = 0.3;
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scenario::Scenario;
+    use crate::scenario::{MeshContactsDef, Scenario};
 
     #[test]
     fn builds_and_holds_the_ends() {
@@ -303,7 +303,7 @@ shapes = [{{ mesh = {{ vertices = [[-0.01, -0.01, 0.0], [0.01, -0.01, 0.0], [0.0
         };
         for (mode, want) in [("merged", 1.0), ("per_triangle", 2.0)] {
             let s = Scenario::from_toml_str(&text(mode)).unwrap();
-            let mut run = s.build().unwrap();
+            let mut run = crate::Run::build(&s).unwrap();
             run.step(1).unwrap();
             let k = run.output_index("geometry_contacts").unwrap();
             assert_eq!(run.output(k).unwrap(), want, "{mode}: sphere on the diagonal of a split square");
@@ -311,7 +311,7 @@ shapes = [{{ mesh = {{ vertices = [[-0.01, -0.01, 0.0], [0.01, -0.01, 0.0], [0.0
         assert!(Scenario::from_toml_str(&text("twice")).is_err(), "an unknown mesh_contacts passed");
         // The calibrated set was fitted with per-triangle contacts and says so; the thesis's
         // sets count a touch once.
-        for (q, want) in [("", "per_triangle"), ("set=reference", "merged"), ("set=calibrated-thesis", "merged")] {
+        for (q, want) in [("", MeshContactsDef::PerTriangle), ("set=reference", MeshContactsDef::Merged), ("set=calibrated-thesis", MeshContactsDef::Merged)] {
             assert_eq!(build(&Options::parse(q).unwrap()).unwrap().numerics.mesh_contacts, want, "DC {q}");
             assert_eq!(super::super::ed::build(&Options::parse(q).unwrap()).unwrap().numerics.mesh_contacts, want, "ED {q}");
         }

@@ -22,7 +22,7 @@
 //! default of a set with `[model] ear_body_restitution`, as calibrated-coarse) damps the ear
 //! as one body (core `ClumpRestitution::Body`).
 
-use super::{apparatus, number, probe, Options};
+use super::common::{apparatus, number, probe, Options};
 use crate::error::{LabError, Result};
 use crate::plant::{Ear, ParameterSet};
 use crate::scenario::{ClumpDef, GeometryDef, Meta, MotionDef, Numerics, OutputDef, ScenarioFile, ShapeDef};
@@ -77,7 +77,7 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
             gravity: [0.0, 0.0, -g],
             density_scale: o.mass,
             clump_restitution,
-            mesh_contacts: set.mesh_contacts().into(),
+            mesh_contacts: set.mesh_contacts(),
             ..Numerics::default()
         },
         capacity: Default::default(),
@@ -117,6 +117,7 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scenario::ClumpRestitutionDef;
     use crate::Scenario;
 
     /// Bounce height (m) of one drop and the ear–sheet restitution it used.
@@ -128,7 +129,7 @@ mod tests {
     fn drop_with(sheet: &str, orientation: &str, more: &str) -> (f64, f64) {
         let f = build(&Options::parse(&format!("sheet={sheet}&orientation={orientation}{more}")).unwrap()).unwrap();
         let e = f.interactions.iter().find(|i| i.materials.contains(&f.materials[0].name) && i.materials.contains(&f.materials[1].name)).unwrap().restitution;
-        let mut run = Scenario::from_file(f.clone()).unwrap().build().unwrap();
+        let mut run = crate::Run::build(&Scenario::from_file(f.clone()).unwrap()).unwrap();
         run.advance_to(f.scenario.duration).unwrap();
         (run.output(run.output_index("bounce_height").unwrap()).unwrap(), e)
     }
@@ -186,11 +187,11 @@ mod tests {
     #[test]
     fn ear_restitution_is_the_sets_unless_given() {
         let numerics = |q: &str| build(&Options::parse(q).unwrap()).unwrap().numerics.clump_restitution;
-        assert_eq!(numerics("sheet=steel"), "body"); // calibrated-coarse: [model] ear_body_restitution
-        assert_eq!(numerics("sheet=steel&set=reference"), "spheres");
-        assert_eq!(numerics("sheet=steel&set=reference&ear_restitution=body"), "body");
+        assert_eq!(numerics("sheet=steel"), ClumpRestitutionDef::Body); // calibrated-coarse: [model] ear_body_restitution
+        assert_eq!(numerics("sheet=steel&set=reference"), ClumpRestitutionDef::Spheres);
+        assert_eq!(numerics("sheet=steel&set=reference&ear_restitution=body"), ClumpRestitutionDef::Body);
         let f = build(&Options::parse("sheet=steel&ear_restitution=spheres").unwrap()).unwrap();
-        assert_eq!(f.numerics.clump_restitution, "spheres");
+        assert_eq!(f.numerics.clump_restitution, ClumpRestitutionDef::Spheres);
         assert!(f.scenario.name.ends_with("&ear_restitution=spheres"), "{}", f.scenario.name);
         assert!(build(&Options::parse("sheet=steel&ear_restitution=soft").unwrap()).is_err());
     }

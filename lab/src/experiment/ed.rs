@@ -99,7 +99,7 @@
 //!
 //! Integrator: symplectic Euler at 0.5 of the stability limit; bond damping ι of the set.
 
-use super::{apparatus, number, probe, quasi_static_probe, Options};
+use super::common::{apparatus, number, probe, quasi_static_probe, Options};
 use crate::error::{LabError, Result};
 use crate::plant::{hang, segment, BondKind, Ear, Layout, ParameterSet, Shank, ShankSite};
 use crate::scenario::{BondsDef, ClumpDef, FormRule, GeometryDef, Meta, MotionDef, Numerics, OutputDef, ScenarioFile, ShapeDef, SphereDef};
@@ -336,7 +336,7 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
             density_scale: o.mass,
             seed: o.seed,
             clump_restitution,
-            mesh_contacts: set.mesh_contacts().into(),
+            mesh_contacts: set.mesh_contacts(),
             ..Numerics::default()
         },
         capacity: Default::default(),
@@ -402,7 +402,7 @@ mod tests {
     fn bond_zero_is_the_shank_ear_bond() {
         for (set, stalk) in [("reference", "rigid"), ("calibrated-thesis", "rigid"), ("reference", "clamped")] {
             let f = file(&format!("set={set}&stalk={stalk}"));
-            let run = Scenario::from_file(f.clone()).unwrap().build().unwrap();
+            let run = crate::Run::build(&Scenario::from_file(f.clone()).unwrap()).unwrap();
             let w = run.world();
             let cls = |name: &str| f.bond_classes.iter().position(|c| c.name == name).unwrap() as u16;
             let b0 = &w.bonds()[0];
@@ -489,7 +489,7 @@ mod tests {
     #[test]
     fn no_unbonded_overlap_at_start() {
         let f = file("stalk=clamped");
-        let run = Scenario::from_file(f).unwrap().build().unwrap();
+        let run = crate::Run::build(&Scenario::from_file(f).unwrap()).unwrap();
         let w = run.world();
         let ps = w.particles();
         let bonded: std::collections::BTreeSet<(u32, u32)> = w.bonds().iter().map(|b| (b.a.min(b.b), b.a.max(b.b))).collect();
@@ -512,8 +512,9 @@ mod tests {
     fn trace() {
         let spec = std::env::var("ED_SPEC").unwrap_or_else(|_| "ED".into());
         let samples: usize = std::env::var("ED_SAMPLES").ok().and_then(|s| s.parse().ok()).unwrap_or(100);
-        let s = Scenario::load(&spec).unwrap();
-        let mut run = s.build().unwrap();
+        let query = spec.split_once('?').map_or("", |(_, q)| q);
+        let s = crate::Scenario::from_file(build(&Options::parse(query).unwrap()).unwrap()).unwrap();
+        let mut run = crate::Run::build(&s).unwrap();
         let names = run.output_names().to_vec();
         let pick = ["time", "tool_displacement", "tool_force", "detachment_force", "detachment_displacement", "peak_tool_force", "shank_ear_axial", "shank_ear_stress", "ear_lift", "ear_turn", "detachment_force_instant", "broken_bonds", "quasi_static_index"];
         let idx: Vec<usize> = pick.iter().map(|p| names.iter().position(|n| n == p).unwrap()).collect();

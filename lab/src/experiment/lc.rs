@@ -17,8 +17,7 @@
 //! Probes: `quasi_static_index`, `peak_force` (running maximum of the tool force; F_m of
 //! Eq. 4.14 is the force at κ = 0.75), `bottom_plate_force` (negative = down).
 
-use super::sc::{body, cylinder_touch, extent, standard_probes, Common, START_GAP};
-use super::{number, Options};
+use super::common::{body, cylinder_touch, extent, number, standard_probes, Common, Options, START_GAP};
 use crate::error::Result;
 use crate::plant::{PlantData, Section};
 use crate::scenario::{Meta, ScenarioFile, ShapeDef};

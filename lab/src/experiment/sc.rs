@@ -20,10 +20,9 @@
 //! Also the shared pieces of the quasi-static stalk experiments SC, LC and TB
 //! ([`Common`]): options, real and scaled tool speed, numerics, name and description.
 
-use super::{apparatus, number, probe, quasi_static_probe, Options};
-use crate::error::{LabError, Result};
-use crate::plant::{internode_sample, ParameterSet, PlantData, StalkSegment};
-use crate::scenario::{GeometryDef, Meta, Numerics, OutputDef, ScenarioFile, ShapeDef};
+use super::common::{body, extent, number, standard_probes, Common, Options, END_MARGIN, START_GAP};
+use crate::error::Result;
+use crate::scenario::{Meta, ScenarioFile, ShapeDef};
 
 /// Default loading-rate factor of SC: 300 mm/min × 200 = 1 m/s. With the reference set on
 /// the coarse IN-4 (seed 0) the work to κ = 0.75 from the 2 N preload was 34.86 / 35.64 /
@@ -42,142 +41,6 @@ pub const DEFAULT_RATE: f64 = 200.0;
 /// (2178), work 5.566 / 5.559 / 5.573 J (5.242): 0.7 moves them less than another seed
 /// does, at 0.8× the wall time (docs/calibration.md item 18).
 pub const DT_SAFETY: f64 = 0.7;
-
-/// Gap (m) between the tool and the sample at the start.
-pub(super) const START_GAP: f64 = 0.2e-3;
-
-/// The runs go this fraction past the end point (κ = 0.75, the TB stroke), so that the end
-/// point counted from the preload (reached a little after the gap; later with a soft set)
-/// is inside the run. The validation drops a feature whose end point the run misses.
-pub(super) const END_MARGIN: f64 = 0.05;
-
-/// Everything SC, LC and TB share.
-pub(super) struct Common {
-    /// Parameter set.
-    pub set: ParameterSet,
-    /// Plant data.
-    pub plant: PlantData,
-    /// Apparatus table.
-    pub app: toml::Table,
-    /// Loading-rate factor used.
-    pub rate: f64,
-    /// Real test speed (m/s).
-    pub real_speed: f64,
-    /// Tool speed in the run (m/s) = real × rate.
-    pub speed: f64,
-    /// Loading direction (degrees, option `direction`, default 0): the sample is turned by
-    /// it about its axis before the tool loads it along −z (5.3.1: 0°, 45°, 90°, 135°).
-    pub direction_deg: f64,
-}
-
-impl Common {
-    /// Load the data of experiment `section` with its real `speed_mm_per_min`.
-    pub fn new(o: &Options, section: &str, default_rate: f64) -> Result<Common> {
-        let set = ParameterSet::load(&o.set)?;
-        let plant = o.plant(&set)?;
-        let app = apparatus()?;
-        let rate = o.rate.unwrap_or(default_rate);
-        let real_speed = number(&app, section, "speed_mm_per_min")? * 1e-3 / 60.0;
-        let direction_deg = match o.extra.get("direction") {
-            None => 0.0,
-            Some(v) => v.parse::<f64>().ok().filter(|a| a.is_finite()).ok_or_else(|| LabError::Invalid(format!("{section} direction = '{v}' is not an angle in degrees")))?,
-        };
-        Ok(Common { set, plant, app, rate, real_speed, speed: real_speed * rate, direction_deg })
-    }
-
-    /// The sample of IN-p (`length_m`: None = the whole internode), turned to the loading
-    /// direction.
-    pub fn sample(&self, o: &Options, length_m: Option<f64>) -> Result<StalkSegment> {
-        let mut seg = internode_sample(&self.set, &self.plant, o.resolution, o.internode, length_m, o.seed)?;
-        if self.direction_deg != 0.0 {
-            seg.turn_about_axis(self.direction_deg.to_radians());
-        }
-        Ok(seg)
-    }
-
-    /// The scenario name with every option.
-    pub fn name(&self, exp: &str, o: &Options, extra: &str) -> String {
-        format!(
-            "{exp}?internode={}&resolution={}&set={}&rate={}&mass={}&seed={}{}{}{extra}",
-            o.internode,
-            o.resolution.name(),
-            o.set,
-            self.rate,
-            o.mass,
-            o.seed,
-            o.pith_suffix(),
-            if self.direction_deg != 0.0 { format!("&direction={}", self.direction_deg) } else { String::new() }
-        )
-    }
-
-    /// The accelerations, for the description.
-    pub fn accelerations(&self, o: &Options) -> String {
-        format!(
-            "tool speed {:.4} m/s = real test speed {} mm/min × rate {}, density scale {}, parameter set {}, resolution {}, loading direction {}°",
-            self.speed,
-            self.real_speed * 60e3,
-            self.rate,
-            o.mass,
-            o.set,
-            o.resolution.name(),
-            self.direction_deg
-        )
-    }
-
-    /// Numerics: dt = `dt_safety` × the stability limit, symplectic Euler, no gravity (5.3:
-    /// only the tool loads the specimen), density scale = `mass`.
-    pub fn numerics(&self, o: &Options, dt_safety: f64) -> Numerics {
-        Numerics { dt: 0.0, dt_safety, integrator: "symplectic_euler".into(), gravity: [0.0; 3], density_scale: o.mass, skin: 0.0, seed: o.seed, mesh_contacts: self.set.mesh_contacts().into(), ..Numerics::default() }
-    }
-}
-
-/// Lowest and highest point (z ∓ r) and the axial extent (x ∓ r) of a segment.
-pub(super) fn extent(seg: &StalkSegment) -> (f64, f64, f64, f64) {
-    let mut e = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
-    for s in &seg.spheres {
-        e.0 = e.0.min(s.position[2] - s.radius);
-        e.1 = e.1.max(s.position[2] + s.radius);
-        e.2 = e.2.min(s.position[0] - s.radius);
-        e.3 = e.3.max(s.position[0] + s.radius);
-    }
-    e
-}
-
-/// Axis height of a cylinder (`radius`, axis along y, at `x`) that just touches the
-/// segment without overlap: from above (`above`) the highest sphere contact, from below the
-/// lowest. Over the groove between two layers this differs from the sample's top (bottom)
-/// ± radius (by 0.4 mm for the 1 mm LC edge on the coarse IN-4).
-pub(super) fn cylinder_touch(seg: &StalkSegment, x: f64, radius: f64, above: bool) -> f64 {
-    let mut z = if above { f64::NEG_INFINITY } else { f64::INFINITY };
-    for s in &seg.spheres {
-        let (dx, reach) = (s.position[0] - x, radius + s.radius);
-        if dx.abs() < reach {
-            let h = (reach * reach - dx * dx).sqrt();
-            z = if above { z.max(s.position[2] + h) } else { z.min(s.position[2] - h) };
-        }
-    }
-    z
-}
-
-/// A fixed or moving steel body.
-pub(super) fn body(name: &str, material: &str, position: [f64; 3], velocity: [f64; 3], shapes: Vec<ShapeDef>) -> GeometryDef {
-    GeometryDef { name: name.into(), material: material.into(), position, velocity, angular_velocity: [0.0; 3], shapes }
-}
-
-/// The probes every stalk experiment reports: quasi-static index, peak tool force, and the
-/// vertical force on the fixed body `fixed`.
-pub(super) fn standard_probes(fixed: &str, fixed_what: &str) -> Vec<OutputDef> {
-    vec![
-        quasi_static_probe(),
-        OutputDef { running_max: Some("tool_force".into()), ..probe("peak_force", "N", "largest tool force so far") },
-        OutputDef {
-            geometry: Some(fixed.into()),
-            quantity: "force".into(),
-            component: Some("z".into()),
-            ..probe(&format!("{fixed}_force"), "N", &format!("vertical force of the sample on the {fixed_what} (negative = down; ≈ −tool_force in equilibrium)"))
-        },
-    ]
-}
 
 /// Build the SC scenario.
 pub fn build(o: &Options) -> Result<ScenarioFile> {

@@ -16,8 +16,7 @@
 //! Eq. 4.18 when the curve has passed its peak), `supports_force` (vertical force on the
 //! two supports, negative = down).
 
-use super::sc::{body, cylinder_touch, extent, standard_probes, Common, START_GAP};
-use super::{number, Options};
+use super::common::{body, cylinder_touch, extent, number, standard_probes, Common, Options, START_GAP};
 use crate::error::{LabError, Result};
 use crate::scenario::{Meta, ScenarioFile, ShapeDef};
 

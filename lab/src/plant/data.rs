@@ -16,7 +16,7 @@ use std::collections::BTreeMap;
 use serde::Deserialize;
 
 use crate::error::{LabError, Result};
-use crate::scenario::{BondClassDef, InfWord, InteractionDef, MaterialDef, PlasticDef, Strength};
+use crate::scenario::{BondClassDef, InfWord, InteractionDef, MaterialDef, MeshContactsDef, PlasticDef, Strength};
 
 const PLANT_TOML: &str = include_str!("../../../data/plant.toml");
 const REFERENCE_TOML: &str = include_str!("../../../data/parameters/reference.toml");
@@ -568,14 +568,14 @@ impl ParameterSet {
         self.file.model.ear_body_restitution
     }
 
-    /// The scenario's `numerics.mesh_contacts` for this set: "per_triangle" when it was fitted
+    /// The scenario's `numerics.mesh_contacts` for this set: per triangle when it was fitted
     /// with every triangle as a contact of its own (`[model] mesh_contacts_per_triangle`),
-    /// else "merged".
-    pub fn mesh_contacts(&self) -> &'static str {
+    /// else merged.
+    pub fn mesh_contacts(&self) -> MeshContactsDef {
         if self.file.model.mesh_contacts_per_triangle {
-            "per_triangle"
+            MeshContactsDef::PerTriangle
         } else {
-            "merged"
+            MeshContactsDef::Merged
         }
     }
 

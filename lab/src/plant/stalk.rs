@@ -18,12 +18,11 @@
 //! (P50), N-11 = 110.
 
 use std::f64::consts::PI;
-use std::fmt::Write as _;
 use std::str::FromStr;
 
 use crate::error::{LabError, Result};
 use crate::scenario::{
-    BondClassDef, BondsDef, CapacityDef, FormDef, FormRule, InteractionDef, MaterialDef, Meta, MotionDef, Numerics, ScenarioFile, SphereDef, Strength,
+    BondClassDef, BondsDef, CapacityDef, FormDef, FormRule, InteractionDef, MaterialDef, Meta, MotionDef, Numerics, ScenarioFile, SphereDef,
 };
 
 use super::data::{core_material_name, node_material_name, skin_material_name, BondKind, ParameterSet, PlantData, Section};
@@ -753,69 +752,26 @@ impl StalkSegment {
 
     /// The segment as scenario-file TOML (`[[material]]`, `[[interaction]]`,
     /// `[[bond_class]]`, `[[sphere]]`, `[bonds.form]`), to be appended to a `[scenario]`
-    /// (and `[numerics]`, geometry ...) section.
+    /// (and `[numerics]`, geometry ...) section. Written by the scenario format's own
+    /// serialiser, so every field (modulus scales, plastic laws) is kept.
     pub fn to_toml(&self) -> String {
-        fn f(x: f64) -> String {
-            format!("{x:?}")
+        #[derive(serde::Serialize)]
+        struct Fragment<'a> {
+            material: &'a [MaterialDef],
+            interaction: &'a [InteractionDef],
+            bond_class: &'a [BondClassDef],
+            sphere: &'a [SphereDef],
+            bonds: BondsDef,
         }
-        fn st(s: &Strength) -> String {
-            match s {
-                Strength::Value(v) if v.is_finite() => f(*v),
-                _ => "\"inf\"".into(),
-            }
-        }
-        let mut o = String::new();
-        let _ = writeln!(o, "# stalk segment: {} spheres, {} layers, length {} m, resolution {}", self.spheres.len(), self.layers, f(self.length), self.resolution.name());
-        for m in &self.materials {
-            let _ = writeln!(o, "\n[[material]]\nname = \"{}\"\nyoungs_modulus = {}\npoisson_ratio = {}\ndensity = {}", m.name, f(m.youngs_modulus), f(m.poisson_ratio), f(m.density));
-        }
-        for i in &self.interactions {
-            let _ = writeln!(
-                o,
-                "\n[[interaction]]\nmaterials = [\"{}\", \"{}\"]\nrestitution = {}\nstatic_friction = {}\nrolling_friction = {}",
-                i.materials[0],
-                i.materials[1],
-                f(i.restitution),
-                f(i.static_friction),
-                f(i.rolling_friction)
-            );
-        }
-        for c in &self.bond_classes {
-            let _ = writeln!(
-                o,
-                "\n[[bond_class]]\nname = \"{}\"\nyoungs_modulus = {}\npoisson_ratio = {}\nradius_multiplier = {}\ntensile_strength = {}\ncompressive_strength = {}\nshear_strength = {}\nstrength_cov = [{}, {}, {}]\ndamping = {}",
-                c.name,
-                f(c.youngs_modulus),
-                f(c.poisson_ratio),
-                f(c.radius_multiplier),
-                st(&c.tensile_strength),
-                st(&c.compressive_strength),
-                st(&c.shear_strength),
-                f(c.strength_cov[0]),
-                f(c.strength_cov[1]),
-                f(c.strength_cov[2]),
-                f(c.damping)
-            );
-        }
-        o.push('\n');
-        for s in &self.spheres {
-            let _ = writeln!(
-                o,
-                "[[sphere]]\nposition = [{}, {}, {}]\nradius = {}\nmaterial = \"{}\"\ntype = {}",
-                f(s.position[0]),
-                f(s.position[1]),
-                f(s.position[2]),
-                f(s.radius),
-                s.material,
-                s.type_id
-            );
-        }
-        let _ = writeln!(o, "\n[bonds.form]\neta = {}\nrules = [", f(self.eta));
-        for r in &self.rules {
-            let _ = writeln!(o, "  {{ types = [{}, {}], class = \"{}\" }},", r.types[0], r.types[1], r.class);
-        }
-        o.push_str("]\n");
-        o
+        let fragment = Fragment {
+            material: &self.materials,
+            interaction: &self.interactions,
+            bond_class: &self.bond_classes,
+            sphere: &self.spheres,
+            bonds: BondsDef { form: Some(self.form()), explicit: Vec::new() },
+        };
+        let head = format!("# stalk segment: {} spheres, {} layers, length {:?} m, resolution {}\n", self.spheres.len(), self.layers, self.length, self.resolution.name());
+        head + &toml::to_string(&fragment).expect("a stalk segment is plain TOML data")
     }
 
     /// The bonds formation will make (same criterion as the engine, E.15).

@@ -254,7 +254,7 @@ fn coarse_sample_builds_and_forms_the_skin_bonds() {
         seg.to_toml()
     );
     let scenario = Scenario::from_toml_str(&text).unwrap();
-    let run = scenario.build().unwrap();
+    let run = crate::Run::build(&scenario).unwrap();
     let w = run.world();
     assert_eq!(w.particles().len(), seg.spheres.len());
     let class_id = |name: &str| seg.bond_classes.iter().position(|c| c.name == name).unwrap() as u16;
@@ -343,7 +343,7 @@ fn coarse_sample_stays_at_rest() {
     let seg = internode_sample(&set, &plant, Resolution::Coarse, 4, Some(0.02), 3).unwrap();
     // The thesis's numerics: explicit Euler, time step safety factor 0.1 (5.3.1, 6.6).
     let text = format!("[scenario]\nname = \"rest\"\nduration = 1e-3\n\n[numerics]\nintegrator = \"explicit_euler\"\ndt_safety = 0.1\n\n{}", seg.to_toml());
-    let mut run = Scenario::from_toml_str(&text).unwrap().build().unwrap();
+    let mut run = crate::Run::build(&Scenario::from_toml_str(&text).unwrap()).unwrap();
     let bonds = run.world().bonds().len();
     let ke = run.output_index("kinetic_energy").unwrap();
     let broken = run.output_index("broken_bonds").unwrap();
@@ -367,7 +367,7 @@ fn whole_coarse_stalk_fits_the_engine() {
     assert!(seg.bond_classes.len() <= 32, "{} classes", seg.bond_classes.len());
     let t = std::time::Instant::now();
     let text = format!("[scenario]\nname = \"stalk\"\nduration = 1e-3\n\n{}", seg.to_toml());
-    let run = Scenario::from_toml_str(&text).unwrap().build().unwrap();
+    let run = crate::Run::build(&Scenario::from_toml_str(&text).unwrap()).unwrap();
     let census = seg.census();
     let total: usize = census.per_class.iter().map(|x| x.1).sum();
     assert_eq!(run.world().bonds().len(), total);

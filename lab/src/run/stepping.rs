@@ -1,0 +1,58 @@
+//! Stepping a run: sub-steps of the world with the rigid drives posed before each and the
+//! derived outputs updated after each.
+
+use maizedem_core::math::quat_from_rotation_vector;
+use maizedem_core::{Owned, Quat, Vec3, World};
+
+use super::bindings::Outputs;
+use crate::error::{LabError, Result};
+
+/// Particles moved as one rigid body on a prescribed rotation (kinematic driving).
+#[derive(Clone, Debug)]
+pub(super) struct RigidDrive {
+    pub(super) particles: Vec<(u32, Vec3, Quat)>,
+    pub(super) center: Vec3,
+    pub(super) omega: Vec3,
+}
+
+
+/// Put rigidly driven particles on their pose at time `t`.
+pub(super) fn apply_drives(world: &mut World<Owned>, drives: &[RigidDrive], t: f64) -> Result<()> {
+    for d in drives {
+        let rot = quat_from_rotation_vector(&(d.omega * t));
+        for &(i, x0, q0) in &d.particles {
+            let x = d.center + rot * (x0 - d.center);
+            world.set_particle_kinematics(i, x, rot * q0, d.omega.cross(&(x - d.center)), d.omega)?;
+        }
+    }
+    Ok(())
+}
+
+/// The sub-steps of a communication step of length `h` (s) for a nominal step `dt`:
+/// n = ceil(h/dt − 1e-9) equal sub-steps of h/n ≤ dt.
+pub(super) fn plan(h: f64, dt: f64) -> Result<(u64, f64)> {
+    if !(h > 0.0 && h.is_finite()) {
+        return Err(LabError::invalid(format!("communication step {h} s: must be > 0 and finite")));
+    }
+    let n = (h / dt - 1e-9).ceil().max(1.0);
+    if n > 1e12 {
+        return Err(LabError::invalid(format!("communication step {h} s would take {n:e} sub-steps of {dt:e} s")));
+    }
+    let n = n as u64;
+    Ok((n, h / n as f64))
+}
+
+/// Take `n` sub-steps of `dt` (never allocates); on a core error the world stays after the
+/// last good sub-step.
+pub(super) fn substeps(world: &mut World<Owned>, drives: &[RigidDrive], outputs: &mut Outputs, n: u64, dt: f64) -> Result<()> {
+    world.set_dt(dt)?;
+    for _ in 0..n {
+        if !drives.is_empty() {
+            let t = world.time();
+            apply_drives(world, drives, t)?;
+        }
+        world.step()?;
+        outputs.update_derived(world, dt);
+    }
+    Ok(())
+}
