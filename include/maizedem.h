@@ -90,122 +90,59 @@ extern "C" {
 #endif // __cplusplus
 
 /**
- * Version of the maizedem library, e.g. "0.1.0". Static string; never NULL.
+ * Number of named parameters of the scenario (overridable at creation with
+ * maizedem_world_create_with_overrides), into `*out`.
  */
-const char *maizedem_version(void);
+enum MaizedemStatus maizedem_world_parameter_count(const struct MaizedemWorld *world, size_t *out);
 
 /**
- * Name of a status code, e.g. "MAIZEDEM_ERROR_PARSE"; "MAIZEDEM_UNKNOWN_STATUS" for a value
- * that is not a status. Static string; never NULL.
+ * Parameter `i`: its dotted name (e.g. "bond_class.beam.youngs_modulus"), the value the world
+ * was built with, and its unit (e.g. "Pa"). Each out-pointer is optional (may be NULL);
+ * strings are valid while the world lives. Out of range -> MAIZEDEM_ERROR_INDEX.
  */
-const char *maizedem_status_name(int status);
+enum MaizedemStatus maizedem_world_parameter(const struct MaizedemWorld *world,
+                                             size_t i,
+                                             const char **name,
+                                             double *value,
+                                             const char **unit);
 
 /**
- * Message of the most recent call on this thread that returned a status other than
- * MAIZEDEM_OK ("" if none has failed yet). Never NULL. The pointer is valid until the next
- * maizedem call on this thread; copy the text to keep it.
+ * Number of analytic checks of the scenario (verification answers; 0 for a scenario without
+ * any), into `*out`.
  */
-const char *maizedem_last_error_message(void);
+enum MaizedemStatus maizedem_world_check_count(const struct MaizedemWorld *world, size_t *out);
 
 /**
- * Number of built-in scenarios (the verification cases), into `*out`.
+ * Analytic check `i`: the output it compares at the end of the run (`*output_name`, valid
+ * while the world lives), the expected value (`*expected`, in the output's unit), the
+ * tolerance (`*tolerance`) and whether it is absolute (`*absolute` = 1: |value - expected| <=
+ * tolerance) or relative (`*absolute` = 0: |value - expected| / |expected| <= tolerance).
+ * Each out-pointer is optional (may be NULL). Out of range -> MAIZEDEM_ERROR_INDEX.
  */
-enum MaizedemStatus maizedem_builtin_count(size_t *out);
+enum MaizedemStatus maizedem_world_check(const struct MaizedemWorld *world,
+                                         size_t i,
+                                         const char **output_name,
+                                         double *expected,
+                                         double *tolerance,
+                                         int *absolute);
 
 /**
- * Name of built-in scenario `i` (0 <= i < maizedem_builtin_count), into `*out`: a static
- * string, valid for the life of the program. Out of range -> MAIZEDEM_ERROR_INDEX.
+ * Description of analytic check `i` (the formula), into `*out`; valid while the world lives.
  */
-enum MaizedemStatus maizedem_builtin_name(size_t i, const char **out);
+enum MaizedemStatus maizedem_world_check_description(const struct MaizedemWorld *world,
+                                                     size_t i,
+                                                     const char **out);
 
 /**
- * Create a world from a built-in scenario name (e.g. "cantilever") or, failing that, a path
- * to a scenario .toml file. On success `*out` is the new handle; on failure `*out` is set to
- * NULL (when `out` is not NULL). Unknown name and no such file -> MAIZEDEM_ERROR_UNKNOWN_NAME
- * or MAIZEDEM_ERROR_IO; bad file -> MAIZEDEM_ERROR_PARSE / MAIZEDEM_ERROR_INVALID; too small
- * a `[capacity]` -> MAIZEDEM_ERROR_CAPACITY; dt above the stability limit ->
- * MAIZEDEM_ERROR_UNSTABLE_STEP.
+ * Evaluate analytic check `i` now: `*value` (optional) receives the current value of its
+ * output and `*passes` (optional) 1 if it is within tolerance of the expected value, else 0.
+ * Meaningful at the end of the run (maizedem_world_duration). A check on an output the
+ * world does not have -> MAIZEDEM_ERROR_UNKNOWN_NAME.
  */
-enum MaizedemStatus maizedem_world_create(const char *name_or_path, struct MaizedemWorld **out);
-
-/**
- * Create a world from scenario text (TOML, the format of docs/scenarios.md). Errors as for
- * maizedem_world_create; malformed text -> MAIZEDEM_ERROR_PARSE.
- */
-enum MaizedemStatus maizedem_world_create_from_text(const char *toml, struct MaizedemWorld **out);
-
-/**
- * Create a world from a built-in name or path (as maizedem_world_create) with named
- * parameter overrides applied before building, and the random seed of the bond strengths
- * set to `seed`. `overrides` is "name=value;name=value" with the dotted parameter names of
- * maizedem_world_parameter (e.g. "bond_class.beam.youngs_modulus=2e9"), values in the
- * parameter's unit; NULL or "" means none. A malformed list -> MAIZEDEM_ERROR_PARSE, an
- * unknown parameter -> MAIZEDEM_ERROR_UNKNOWN_NAME, a bad value -> MAIZEDEM_ERROR_INVALID.
- */
-enum MaizedemStatus maizedem_world_create_with_overrides(const char *name_or_path,
-                                                         const char *overrides,
-                                                         uint64_t seed,
-                                                         struct MaizedemWorld **out);
-
-/**
- * As maizedem_world_create_with_overrides, from scenario text (TOML).
- */
-enum MaizedemStatus maizedem_world_create_from_text_with_overrides(const char *toml,
-                                                                   const char *overrides,
-                                                                   uint64_t seed,
-                                                                   struct MaizedemWorld **out);
-
-/**
- * Destroy a world and free everything it owns; the handle and every string obtained from it
- * become invalid. NULL -> MAIZEDEM_ERROR_NULL (and nothing happens). A poisoned world (after
- * MAIZEDEM_ERROR_INTERNAL) can and should be destroyed.
- */
-enum MaizedemStatus maizedem_world_destroy(struct MaizedemWorld *world);
-
-/**
- * Scenario name, into `*out`; valid while the world lives.
- */
-enum MaizedemStatus maizedem_world_name(const struct MaizedemWorld *world, const char **out);
-
-/**
- * Scenario description, into `*out`; valid while the world lives.
- */
-enum MaizedemStatus maizedem_world_description(const struct MaizedemWorld *world, const char **out);
-
-/**
- * Suggested run length of the scenario (s), into `*out_s`.
- */
-enum MaizedemStatus maizedem_world_duration(const struct MaizedemWorld *world, double *out_s);
-
-/**
- * Simulated time (s), into `*out_s`.
- */
-enum MaizedemStatus maizedem_world_time(const struct MaizedemWorld *world, double *out_s);
-
-/**
- * Engine time step dt (s), into `*out_s`.
- */
-enum MaizedemStatus maizedem_world_dt(const struct MaizedemWorld *world, double *out_s);
-
-/**
- * Take `n` engine steps of dt each (n = 0 does nothing). Stops at the first error, leaving
- * the world at the last good step: MAIZEDEM_ERROR_CAPACITY, MAIZEDEM_ERROR_UNSTABLE_STEP,
- * MAIZEDEM_ERROR_NON_FINITE.
- */
-enum MaizedemStatus maizedem_world_step(struct MaizedemWorld *world, uint64_t n);
-
-/**
- * Advance by one communication step of `h_s` seconds, made of ceil(h/dt) equal sub-steps no
- * longer than dt. h <= 0 or not finite -> MAIZEDEM_ERROR_INVALID. Engine errors as for
- * maizedem_world_step.
- */
-enum MaizedemStatus maizedem_world_advance(struct MaizedemWorld *world, double h_s);
-
-/**
- * Advance until simulated time `t_s` (s). Not finite -> MAIZEDEM_ERROR_INVALID. Engine errors
- * as for maizedem_world_step.
- */
-enum MaizedemStatus maizedem_world_advance_to(struct MaizedemWorld *world, double t_s);
+enum MaizedemStatus maizedem_world_check_evaluate(const struct MaizedemWorld *world,
+                                                  size_t i,
+                                                  double *value,
+                                                  int *passes);
 
 /**
  * Number of inputs (values a master drives), into `*out`.
@@ -323,61 +260,6 @@ enum MaizedemStatus maizedem_world_get_outputs(const struct MaizedemWorld *world
                                                size_t *written);
 
 /**
- * Number of named parameters of the scenario (overridable at creation with
- * maizedem_world_create_with_overrides), into `*out`.
- */
-enum MaizedemStatus maizedem_world_parameter_count(const struct MaizedemWorld *world, size_t *out);
-
-/**
- * Parameter `i`: its dotted name (e.g. "bond_class.beam.youngs_modulus"), the value the world
- * was built with, and its unit (e.g. "Pa"). Each out-pointer is optional (may be NULL);
- * strings are valid while the world lives. Out of range -> MAIZEDEM_ERROR_INDEX.
- */
-enum MaizedemStatus maizedem_world_parameter(const struct MaizedemWorld *world,
-                                             size_t i,
-                                             const char **name,
-                                             double *value,
-                                             const char **unit);
-
-/**
- * Number of analytic checks of the scenario (verification answers; 0 for a scenario without
- * any), into `*out`.
- */
-enum MaizedemStatus maizedem_world_check_count(const struct MaizedemWorld *world, size_t *out);
-
-/**
- * Analytic check `i`: the output it compares at the end of the run (`*output_name`, valid
- * while the world lives), the expected value (`*expected`, in the output's unit), the
- * tolerance (`*tolerance`) and whether it is absolute (`*absolute` = 1: |value - expected| <=
- * tolerance) or relative (`*absolute` = 0: |value - expected| / |expected| <= tolerance).
- * Each out-pointer is optional (may be NULL). Out of range -> MAIZEDEM_ERROR_INDEX.
- */
-enum MaizedemStatus maizedem_world_check(const struct MaizedemWorld *world,
-                                         size_t i,
-                                         const char **output_name,
-                                         double *expected,
-                                         double *tolerance,
-                                         int *absolute);
-
-/**
- * Description of analytic check `i` (the formula), into `*out`; valid while the world lives.
- */
-enum MaizedemStatus maizedem_world_check_description(const struct MaizedemWorld *world,
-                                                     size_t i,
-                                                     const char **out);
-
-/**
- * Evaluate analytic check `i` now: `*value` (optional) receives the current value of its
- * output and `*passes` (optional) 1 if it is within tolerance of the expected value, else 0.
- * Meaningful at the end of the run (maizedem_world_duration). A check on an output the
- * world does not have -> MAIZEDEM_ERROR_UNKNOWN_NAME.
- */
-enum MaizedemStatus maizedem_world_check_evaluate(const struct MaizedemWorld *world,
-                                                  size_t i,
-                                                  double *value,
-                                                  int *passes);
-
-/**
  * Bytes a state snapshot of the world takes now, into `*out` (it changes as contacts come
  * and go: ask right before maizedem_world_save_state).
  */
@@ -408,6 +290,124 @@ enum MaizedemStatus maizedem_world_load_state(struct MaizedemWorld *world,
  * extension; see the lab documentation for the files made). Failure -> MAIZEDEM_ERROR_IO.
  */
 enum MaizedemStatus maizedem_world_write_vtk(const struct MaizedemWorld *world, const char *stem);
+
+/**
+ * Version of the maizedem library, e.g. "0.1.0". Static string; never NULL.
+ */
+const char *maizedem_version(void);
+
+/**
+ * Name of a status code, e.g. "MAIZEDEM_ERROR_PARSE"; "MAIZEDEM_UNKNOWN_STATUS" for a value
+ * that is not a status. Static string; never NULL.
+ */
+const char *maizedem_status_name(int status);
+
+/**
+ * Message of the most recent call on this thread that returned a status other than
+ * MAIZEDEM_OK ("" if none has failed yet). Never NULL. The pointer is valid until the next
+ * maizedem call on this thread; copy the text to keep it.
+ */
+const char *maizedem_last_error_message(void);
+
+/**
+ * Number of built-in scenarios (the verification cases), into `*out`.
+ */
+enum MaizedemStatus maizedem_builtin_count(size_t *out);
+
+/**
+ * Name of built-in scenario `i` (0 <= i < maizedem_builtin_count), into `*out`: a static
+ * string, valid for the life of the program. Out of range -> MAIZEDEM_ERROR_INDEX.
+ */
+enum MaizedemStatus maizedem_builtin_name(size_t i, const char **out);
+
+/**
+ * Create a world from a built-in scenario name (e.g. "cantilever") or, failing that, a path
+ * to a scenario .toml file. On success `*out` is the new handle; on failure `*out` is set to
+ * NULL (when `out` is not NULL). Unknown name and no such file -> MAIZEDEM_ERROR_UNKNOWN_NAME
+ * or MAIZEDEM_ERROR_IO; bad file -> MAIZEDEM_ERROR_PARSE / MAIZEDEM_ERROR_INVALID; too small
+ * a `[capacity]` -> MAIZEDEM_ERROR_CAPACITY; dt above the stability limit ->
+ * MAIZEDEM_ERROR_UNSTABLE_STEP.
+ */
+enum MaizedemStatus maizedem_world_create(const char *name_or_path, struct MaizedemWorld **out);
+
+/**
+ * Create a world from scenario text (TOML, the format of docs/scenarios.md). Errors as for
+ * maizedem_world_create; malformed text -> MAIZEDEM_ERROR_PARSE.
+ */
+enum MaizedemStatus maizedem_world_create_from_text(const char *toml, struct MaizedemWorld **out);
+
+/**
+ * Create a world from a built-in name or path (as maizedem_world_create) with named
+ * parameter overrides applied before building, and the random seed of the bond strengths
+ * set to `seed`. `overrides` is "name=value;name=value" with the dotted parameter names of
+ * maizedem_world_parameter (e.g. "bond_class.beam.youngs_modulus=2e9"), values in the
+ * parameter's unit; NULL or "" means none. A malformed list -> MAIZEDEM_ERROR_PARSE, an
+ * unknown parameter -> MAIZEDEM_ERROR_UNKNOWN_NAME, a bad value -> MAIZEDEM_ERROR_INVALID.
+ */
+enum MaizedemStatus maizedem_world_create_with_overrides(const char *name_or_path,
+                                                         const char *overrides,
+                                                         uint64_t seed,
+                                                         struct MaizedemWorld **out);
+
+/**
+ * As maizedem_world_create_with_overrides, from scenario text (TOML).
+ */
+enum MaizedemStatus maizedem_world_create_from_text_with_overrides(const char *toml,
+                                                                   const char *overrides,
+                                                                   uint64_t seed,
+                                                                   struct MaizedemWorld **out);
+
+/**
+ * Destroy a world and free everything it owns; the handle and every string obtained from it
+ * become invalid. NULL -> MAIZEDEM_ERROR_NULL (and nothing happens). A poisoned world (after
+ * MAIZEDEM_ERROR_INTERNAL) can and should be destroyed.
+ */
+enum MaizedemStatus maizedem_world_destroy(struct MaizedemWorld *world);
+
+/**
+ * Scenario name, into `*out`; valid while the world lives.
+ */
+enum MaizedemStatus maizedem_world_name(const struct MaizedemWorld *world, const char **out);
+
+/**
+ * Scenario description, into `*out`; valid while the world lives.
+ */
+enum MaizedemStatus maizedem_world_description(const struct MaizedemWorld *world, const char **out);
+
+/**
+ * Suggested run length of the scenario (s), into `*out_s`.
+ */
+enum MaizedemStatus maizedem_world_duration(const struct MaizedemWorld *world, double *out_s);
+
+/**
+ * Simulated time (s), into `*out_s`.
+ */
+enum MaizedemStatus maizedem_world_time(const struct MaizedemWorld *world, double *out_s);
+
+/**
+ * Engine time step dt (s), into `*out_s`.
+ */
+enum MaizedemStatus maizedem_world_dt(const struct MaizedemWorld *world, double *out_s);
+
+/**
+ * Take `n` engine steps of dt each (n = 0 does nothing). Stops at the first error, leaving
+ * the world at the last good step: MAIZEDEM_ERROR_CAPACITY, MAIZEDEM_ERROR_UNSTABLE_STEP,
+ * MAIZEDEM_ERROR_NON_FINITE.
+ */
+enum MaizedemStatus maizedem_world_step(struct MaizedemWorld *world, uint64_t n);
+
+/**
+ * Advance by one communication step of `h_s` seconds, made of ceil(h/dt) equal sub-steps no
+ * longer than dt. h <= 0 or not finite -> MAIZEDEM_ERROR_INVALID. Engine errors as for
+ * maizedem_world_step.
+ */
+enum MaizedemStatus maizedem_world_advance(struct MaizedemWorld *world, double h_s);
+
+/**
+ * Advance until simulated time `t_s` (s). Not finite -> MAIZEDEM_ERROR_INVALID. Engine errors
+ * as for maizedem_world_step.
+ */
+enum MaizedemStatus maizedem_world_advance_to(struct MaizedemWorld *world, double t_s);
 
 #ifdef __cplusplus
 }  // extern "C"

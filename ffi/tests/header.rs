@@ -13,9 +13,10 @@ use std::path::PathBuf;
 fn generate() -> String {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let config = cbindgen::Config::from_file(dir.join("cbindgen.toml")).expect("read ffi/cbindgen.toml");
+    // Parsed from the crate's sources (lib.rs and the modules it declares).
     let bindings = cbindgen::Builder::new()
         .with_config(config)
-        .with_src(dir.join("src/lib.rs"))
+        .with_crate(&dir)
         .generate()
         .expect("cbindgen failed to generate the header");
     let mut out = Vec::new();
