@@ -8,9 +8,8 @@
 //! SC: rate 200 vs 100 (~1340 spheres, the two runs side by side, ~40 s). TB: rate 100 vs
 //! 50 on 4846 spheres for the first 40 % of the stroke (12 of 30 mm: the peak is at ~10 mm
 //! with this set; the measured DoP is 6.2–8.5 mm), the peak (every step) as the mean of
-//! three plants, ~6 min; `MAIZEDEM_QS_FULL=1` runs the whole stroke. Measured (b93d8a8 set):
-//! TB seeds 0/1/2 137.72/127.21/134.95 N at 100 vs 127.66/128.09/132.13 N at 50, means
-//! 133.29 vs 129.29 N (3.09 %).
+//! three plants, ~6 min; `MAIZEDEM_QS_FULL=1` runs the whole stroke. Results of earlier
+//! runs: docs/numerics.md, "The quasi-static test".
 //!
 //! `cargo test -p maizedem-lab --test quasi_static -- --nocapture` prints the figures.
 
@@ -193,8 +192,8 @@ fn sc_work_is_rate_independent() {
 /// work to κ = 0.75 of IN-8 by < 5 %, both as means over three plants (seeds 0–2). Means,
 /// because a single ring's collapse is path dependent: with the hollow fit the work of one
 /// plant moved by 0.7–5.1 % between the two rates while the three plants differed by 2.8 % at
-/// one rate. With the shipped set (Section B pith; fit 13): means 52.17 vs 51.98 N (0.36 %) and
-/// 0.4834 vs 0.4765 J (1.46 %); ~6.5 min, two runs at a time.
+/// one rate. ~6.5 min, two runs at a time. Results with the shipped set: docs/numerics.md,
+/// "The quasi-static test".
 #[test]
 fn lc_section_b_is_rate_independent() {
     let rate = experiment::lc::DEFAULT_RATE_SECTION_B;

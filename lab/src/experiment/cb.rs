@@ -14,8 +14,8 @@
 //!   the controlled parameter in data/apparatus.toml) or at the middle of IN-6
 //!   (`load_at=middle`, ~621 mm with Table 5.1 lengths). The preload approach (2 N at
 //!   10 mm/min) is left out: the tool starts touching.
-//! * Rate: the default [`DEFAULT_RATE`] (72 m/s, ~7 900 steps of ~13 ms for 22 000 spheres)
-//!   keeps a coarse run under two minutes on one core, and is an impact, not a bending test:
+//! * Rate: the default [`DEFAULT_RATE`] (72 m/s) keeps a coarse run short (run time:
+//!   docs/numerics.md, "CB loading rate"), and is an impact, not a bending test:
 //!   the tool cuts into IN-6 and loses contact after ~65 mm. Bending needs the stroke to take
 //!   many first-mode periods (estimated ~0.08 s, ~2·10⁵ steps): rate ≲ 200 (1 m/s, ~2 h
 //!   CPU) or ≲ 20 (~20 h). With gravity 0, density scaling by S with the rate divided by √S

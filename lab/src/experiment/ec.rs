@@ -164,10 +164,9 @@ mod tests {
     /// The measured CR does not depend on the direction (4.2.6: the radial bounce is 0 % /
     /// +4.9 % off the axial one on steel / polyethylene). Lying on its side, the ear's spheres
     /// engage one after another, and E.6's dashpot, set for one Hertz contact, damps that
-    /// stiffening curve more: per sphere the radial drop bounces 7.5 % / 10.6 % lower at the
-    /// shipped restitutions (0.3446 / 0.4179; before that, with the whole mass at each contact
-    /// and the axis horizontal, −40 % / −73 % at 0.338 / 0.663). The shipped set damps the ear as
-    /// one body (`[model] ear_body_restitution`): −3.7 % / −2.2 %.
+    /// stiffening curve more: per sphere the radial drop bounces more than 6 % lower; the
+    /// shipped set damps the ear as one body (`[model] ear_body_restitution`), which brings it
+    /// within 5 %. Figures: docs/numerics.md, "EC: the radial against the axial bounce".
     #[test]
     fn radial_bounce_is_near_the_axial_one_as_one_body() {
         for sheet in ["steel", "polyethylene"] {

@@ -38,34 +38,29 @@
 //! keeps the open slot of before: the narrow tip spheres (r < 12.5 mm) dip into it and the
 //! slot edges catch the ear near its tip (first contact ≈ 19 mm instead of 10 mm).
 //!
-//! What the front plate does (coarse, rate 3, measured): with friction 0.9 and the ear 61.5°
-//! below horizontal, the contact force on the tip lies inside the friction cone along the
-//! line to the shank, so the ear is first wedged: lifted without turning, pressed along its
-//! axis into the shank (bond in compression), the force rising about linearly (6.1.4's
-//! lifting section). `set=reference` (shank E_B 400 MPa) breaks there, through the bending
-//! term of E.40 with the bond in compression: 168 N at 51 mm (no plate: 168 N at 59 mm).
-//! `set=calibrated-thesis` (200 MPa) slips out of the wedge at ≈ 66 mm (the released shank
-//! throws the ear onto the plate: impacts of ≈ 600–620 N), the ear then turns up on the front
-//! plate with ≈ 8 N, lies on the side plates from ≈ 170 mm, stands up on its butt across the
-//! slot and stretches the shank: the bond breaks at 230.6 mm under ≈ 595 N axial force (tool
-//! force ≈ 555 N), the axial term N/A about 17 % of the 40 MPa, the rest bending (no plate:
-//! 109 N at 86 mm, in compression). Pure tension could not give the thesis's 457 N anyway:
-//! N/A = S_T at 3.5 kN (40 MPa × π (5.25 mm)²). The thesis's 118.8–125.2 mm is not reached
-//! with our placement of the shank and the ear.
-//! `set=calibrated-coarse` (the default; the shank at 7.2's 200 MPa, S_T 34.64 MPa fitted by
-//! `calibrate --ed-only`, the ear damped as one body) takes the calibrated-thesis path and
-//! breaks at 228 mm: 459.6 N recorded (100 Hz means, below; the FMU's run, 454.3 N in one
-//! `advance`, lab test `ear_detachment`), 554 N every step (the wedge-slip impact at ≈ 66 mm).
+//! What the front plate does (coarse, rate 3): with friction 0.9 and the ear 61.5° below
+//! horizontal, the contact force on the tip lies inside the friction cone along the line to
+//! the shank, so the ear is first wedged: lifted without turning, pressed along its axis
+//! into the shank (bond in compression), the force rising about linearly (6.1.4's lifting
+//! section). `set=reference` (shank E_B 400 MPa) breaks there, through the bending term of
+//! E.40 with the bond in compression. With 7.2's 200 MPa (`set=calibrated-thesis`, and
+//! `set=calibrated-coarse`, the default: S_T fitted by `calibrate --ed-only`, the ear damped
+//! as one body) the ear slips out of the wedge, turns up on the front plate, lies on the side
+//! plates, stands up on its butt across the slot and stretches the shank until the bond
+//! breaks, mostly in bending. Pure tension could not give the thesis's 457 N anyway:
+//! N/A = S_T at 3.5 kN (40 MPa × π (5.25 mm)²). The forces and deck positions of each set,
+//! with and without the plate: docs/numerics.md, "ED: what the front plate does".
 //!
 //! **Stalk** (`stalk=`): `rigid` (default) — every stalk sphere Fixed, no stalk bonds, the
 //! IN-5 core left out (unreachable inside the fixed skin); the shank is bonded to fixed skin
-//! spheres. dt ≈ 6e-6 s (set by the shank), ~0.04–0.07 ms/step. `clamped` — the flexible
-//! stalk of the thesis with the spheres whose centre lies in the lowest 20 mm (N-5 and the
-//! first IN-5 layers, skin and core) Fixed (clamp length assumed; [ED] clamp_location "lower
-//! end of IN-5 held fixed"). Its dt is 3.5e-7 s (IN-5 skin and node–core bonds) and a step
-//! costs ~3–6 ms (the contact grid's cells are sized by the ear's 23.7 mm spheres, so list
-//! rebuilds scan ~10³ neighbours per sphere), so any run ≲ 60 s needs ~20 m/s: not
-//! quasi-static (the plates hit the ear with ~200 kN at rate 2000).
+//! spheres. dt ≈ 6e-6 s (set by the shank). `clamped` — the flexible stalk of the thesis
+//! with the spheres whose centre lies in the lowest 20 mm (N-5 and the first IN-5 layers,
+//! skin and core) Fixed (clamp length assumed; [ED] clamp_location "lower end of IN-5 held
+//! fixed"). Its dt is 3.5e-7 s (IN-5 skin and node–core bonds) and its steps are costly
+//! (the contact grid's cells are sized by the ear's 23.7 mm spheres, so list rebuilds scan
+//! ~10³ neighbours per sphere), so any run ≲ 60 s needs ~20 m/s: not
+//! quasi-static (the plates hit the ear with ~200 kN at rate 2000). Step costs of both:
+//! docs/numerics.md, "ED: the cost of a step".
 //!
 //! **Probes.** `tool_force`, `broken_bonds.shank_ear` (standard); bond 0 is the shank–ear
 //! bond (#10 is particle 0 and its only formation partner is ear sphere 1; formation runs over
@@ -79,8 +74,8 @@
 //! `detachment_force_instant` = the running max of the every-step force. The two differ by
 //! the sub-sample impacts: the plates' first touch on the ear (∝ v^1.2, ≈ 50–90 N at the
 //! default rate) and, with the front plate, the ear slipping out of its wedge onto the plate
-//! (measured, shank E_B 200 MPa, S_T 33 MPa: 562 N every step, a spike of well under a
-//! sample, against the 426 N recorded at the break, 228 mm). `detachment_displacement` = the
+//! (a spike of well under a sample, above the force recorded at the break: docs/numerics.md,
+//! "ED: the wedge-slip spike"). `detachment_displacement` = the
 //! deck travel at the break; `peak_tool_force` = running max of tool_force over the whole run
 //! (after the break it catches the loose ear's impacts); peaks of the bond's axial force and
 //! stress; the ear's vertical velocity, lift and turn; `quasi_static_index` (16 probes, the
@@ -105,14 +100,14 @@ use crate::plant::{hang, segment, BondKind, Ear, Layout, ParameterSet, Shank, Sh
 use crate::scenario::{BondsDef, ClumpDef, FormRule, GeometryDef, Meta, MotionDef, Numerics, OutputDef, ScenarioFile, ShapeDef, SphereDef};
 
 /// Default loading-rate factor (deck speed 600 mm/min × rate) of `stalk=rigid` (the
-/// default): 0.03 m/s, 1.37 M steps over the 250 mm stroke, 36–67 s on one core of a busy
-/// machine (measured, gravity off; 0.82 M steps, ≈ 30 s with the former 150 mm); the plates'
-/// first impact on the ear (∝ v^1.2) stays below the pre-break peak (at rate 5 it was 159 N,
-/// above calibrated-thesis's 131 N, without the front plate).
+/// default): 0.03 m/s, 1.37 M steps over the 250 mm stroke; the plates' first impact on the
+/// ear (∝ v^1.2) stays below the pre-break peak (at rate 5 it did not, without the front
+/// plate). Run times and figures: docs/numerics.md, "ED loading rate, `stalk=rigid`".
 pub const DEFAULT_RATE: f64 = 3.0;
-/// Default loading-rate factor of `stalk=clamped`: 20 m/s, 21 k steps, ≈ 140 s on one core
-/// (dt 3.5e-7 s, ~6 ms/step). Not quasi-static: the plates hit the ear with ~200 kN. No rate
-/// is both ≲ 60 s and meaningful for the flexible stalk (rate 5 would take ~8 M steps).
+/// Default loading-rate factor of `stalk=clamped`: 20 m/s, 21 k steps (dt 3.5e-7 s). Not
+/// quasi-static: the plates hit the ear with ~200 kN. No rate is both ≲ 60 s and
+/// meaningful for the flexible stalk (rate 5 would take ~8 M steps). Run time:
+/// docs/numerics.md, "ED loading rate, `stalk=clamped`".
 pub const DEFAULT_RATE_CLAMPED: f64 = 2000.0;
 
 /// Type id of shank sphere #1 (bonded to the IN-6 skin).

@@ -22,23 +22,18 @@ use crate::error::Result;
 use crate::plant::{PlantData, Section};
 use crate::scenario::{Meta, ScenarioFile, ShapeDef};
 
-/// Default loading-rate factor of LC in Section A: 300 mm/min × 400 = 2 m/s, as SC (an
-/// indentation; not in the quasi-static test for cost). Measured on the coarse IN-4 with
-/// calibrated-coarse (seed 0): rate 400 vs 200 moves the work to κ = 0.75 by 3.6 %
-/// (2.281 vs 2.199 J) and F_constant by 4.7 % (167.6 vs 159.8 N).
+/// Default loading-rate factor of LC in Section A: 300 mm/min × 400 = 2 m/s (an indentation;
+/// not in the quasi-static test for cost): with calibrated-coarse, halving it moves the work
+/// to κ = 0.75 and F_constant by < 5 %. Figures: docs/numerics.md, "LC loading rate,
+/// Section A".
 pub const DEFAULT_RATE: f64 = 400.0;
 
 /// Default loading-rate factor of LC in Section B (hollow rings): 25. Under the edge the
 /// hollow ring collapses with large particle–particle sliding and contact damping
 /// (e_P-P = 0.05 is strongly viscous), so its force falls with the speed far more slowly
-/// than Section A's: F_constant of IN-6 (calibrated-coarse) at rates 400/200/100/50/25 is
-/// 92.4/72.0/63.8/57.6/53.4 N, of IN-10 19.0/15.5/13.2/12.0/11.0 N; the work changes less
-/// (IN-6: 1.000/0.907/0.853/0.814/0.795 J). 25 vs 12.5: IN-6 F_constant 53.4 vs 52.4 N (1.9 %),
-/// work 0.795 vs 0.788 J (0.9 %); IN-8 28.5 vs 28.3 N (0.5 %), 0.346 vs 0.344 J (0.6 %).
-/// Section B runs are cheap (IN-10 at 25: ~40 s). Those figures are of the hollow fit; with
-/// the Section B pith of the shipped set, IN-8 at 25 vs 12.5 (means of seeds 0–2,
-/// lab/tests/quasi_static.rs) gives F_constant 53.34 vs 53.03 N (0.58 %), work 0.5426 vs
-/// 0.5336 J (1.67 %), at 43–87 s per run.
+/// than Section A's. At 25, halving the rate moves F_constant and the work by < 2 %
+/// (lab/tests/quasi_static.rs checks 25 against 12.5), and Section B runs are cheap.
+/// Figures: docs/numerics.md, "LC loading rate, Section B".
 pub const DEFAULT_RATE_SECTION_B: f64 = 25.0;
 
 /// The runs go this fraction of d_IN past κ = 0.75: the edge sinks into the soft skin before
@@ -48,10 +43,8 @@ pub const DEFAULT_RATE_SECTION_B: f64 = 25.0;
 const LC_END_MARGIN: f64 = 0.15;
 
 /// Fraction of the stability limit used for LC's time step (see SC's `DT_SAFETY`). Not 0.7
-/// as for SC and TB: calibrated-coarse, seed 0, F_max (F at κ = 0.75) at 0.3 / 0.5 / 0.7
-/// (seed 1 at 0.5; 2026-12-15) was IN-1 811.5 / 817.4 / 810.1 N (730.8), IN-3 396.4 / 402.0
-/// / 399.8 (434.9), IN-4 340.3 / 341.1 / 341.4 (352.8), but IN-6 197.6 / 202.8 / 185.7
-/// (177.7) and IN-8 213.3 / 209.8 / 196.5 (185.2): 0.7 falls 6–8 % where 0.3 and 0.5 agree.
+/// as for SC and TB: at 0.7 F_max (F at κ = 0.75) of IN-6 and IN-8 falls 6–8 % where 0.3 and
+/// 0.5 agree. Figures: docs/numerics.md, "LC time step"; docs/calibration.md item 18.
 pub const DT_SAFETY: f64 = 0.5;
 
 /// Build the LC scenario.

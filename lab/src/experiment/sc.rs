@@ -24,22 +24,17 @@ use super::common::{body, extent, number, standard_probes, Common, Options, END_
 use crate::error::Result;
 use crate::scenario::{Meta, ScenarioFile, ShapeDef};
 
-/// Default loading-rate factor of SC: 300 mm/min × 200 = 1 m/s. With the reference set on
-/// the coarse IN-4 (seed 0) the work to κ = 0.75 from the 2 N preload was 34.86 / 35.64 /
-/// 35.58 / 39.92 / 41.45 J at rate 100 / 200 / 400 / 800 / 1600 (halving 400 moved it
-/// 0.2 %), but the calibrated-coarse set is softer (slower waves): there halving 400 moved
-/// it 5.06 % (5.727 vs 5.451 J), hence 200 (lab/tests/quasi_static.rs checks 200 against
-/// 100). A run takes ~25000 steps at `DT_SAFETY` 0.7 (~10 s on one core).
+/// Default loading-rate factor of SC: 300 mm/min × 200 = 1 m/s. The calibrated-coarse set is
+/// softer than the reference set (slower waves): there halving 400 moved the work to
+/// κ = 0.75 by more than 5 %, hence 200 (lab/tests/quasi_static.rs checks 200 against 100).
+/// Figures: docs/numerics.md, "SC loading rate".
 pub const DEFAULT_RATE: f64 = 200.0;
 
 /// Fraction of the stability limit used for SC's time step (TB and LC have their own). The
 /// thesis's 0.1 (5.3.1) is a factor on a single-spring estimate √(m_min/k_max); our limit
-/// is already the network's 2/ω_max (or Rayleigh's), so less margin is needed. Measured
-/// (coarse IN-4, reference set, rate 200): work to κ = 0.75 of 35.55 / 35.64 / 32.63 J at
-/// 0.3 / 0.5 / 0.9, so 0.9 is not converged. With calibrated-coarse, seed 0, at 0.3 / 0.5 /
-/// 0.7 (seed 1 at 0.5 for the spread; 2026-12-15): F(κ = 0.75) 2401 / 2391 / 2346 N
-/// (2178), work 5.566 / 5.559 / 5.573 J (5.242): 0.7 moves them less than another seed
-/// does, at 0.8× the wall time (docs/calibration.md item 18).
+/// is already the network's 2/ω_max (or Rayleigh's), so less margin is needed: 0.7 moves
+/// F(κ = 0.75) and the work less than another seed does, in less wall time than 0.5 (0.9 is
+/// not converged). Figures: docs/numerics.md, "SC time step"; docs/calibration.md item 18.
 pub const DT_SAFETY: f64 = 0.7;
 
 /// Build the SC scenario.

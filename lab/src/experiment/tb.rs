@@ -26,21 +26,16 @@ use crate::scenario::{Meta, ScenarioFile, ShapeDef};
 const TB_END_MARGIN: f64 = 0.15;
 
 /// Default loading-rate factor of TB: 300 mm/min × 100 = 0.5 m/s. Quasi-static-ness depends
-/// on the set's stiffness (wave speed ∝ √E): on the coarse IN-4 with the reference set the
-/// peak was 424 / 440 / 464 N at rate 100 / 200 / 400 (halving 200 moved it 3.6 %), but the
-/// calibrated-coarse set is 3–8× softer, and there halving 200 moved the peak by 5.4 %
-/// (136.6 vs 129.6 N): hence 100 (lab/tests/quasi_static.rs checks 100 against 50). The
-/// rate effect is inertial (the supports lag the tool), not contact damping: particle
-/// restitution 0.9 instead of 0.05 leaves the peak at rate 800 unchanged.
+/// on the set's stiffness (wave speed ∝ √E): the calibrated-coarse set is 3–8× softer than
+/// the reference set, and there halving 200 moved the peak by more than 5 %, hence 100
+/// (lab/tests/quasi_static.rs checks 100 against 50). The rate effect is inertial (the
+/// supports lag the tool), not contact damping. Figures: docs/numerics.md, "TB loading rate".
 pub const DEFAULT_RATE: f64 = 100.0;
 
-/// Fraction of the stability limit used for TB's time step (see SC's `DT_SAFETY`).
-/// Calibrated-coarse, seed 0, at 0.3 / 0.5 / 0.7 (seed 1 at 0.5; 2026-12-15): IN-4 F_max
-/// 123.74 / 123.70 / 123.65 N (119.71), DoP 6.77 mm at each (6.59); IN-1 F_max 363.0 /
-/// 365.6 / 364.4 N (387.1). The post-peak branch scatters with any change: IN-4
-/// F_ultimate 79.3 / 84.0 / 96.0 N for seed 0, 90.3 / 87.5 / 91.7 N for seed 1. 0.7 takes
-/// 0.73× the wall time of 0.5; TB is half the main job's run time (docs/calibration.md
-/// item 18).
+/// Fraction of the stability limit used for TB's time step (see SC's `DT_SAFETY`). 0.7: F_max
+/// and DoP move less than another seed moves them (the post-peak branch scatters with any
+/// change), in less wall time than 0.5, and TB is half the main job's run time. Figures:
+/// docs/numerics.md, "TB time step"; docs/calibration.md item 18.
 pub const DT_SAFETY: f64 = 0.7;
 
 /// Build the TB scenario.
