@@ -1,0 +1,309 @@
+//! The world: bodies, bonds, geometry and the step pipeline.
+//!
+//! - here: [`World`], [`WorldConfig`], [`World::new`] and the queries;
+//! - `build.rs`: the set-up API (materials, bond classes, spheres, clumps, bonds, geometry)
+//!   and the setters that drive a world between steps;
+//! - `step.rs`: [`World::step`] and its stages;
+//! - `snapshot.rs`: [`World::save_state`], [`World::load_state`], [`World::state_hash`].
+//!
+//! One [`World::step`] runs these stages, in this order:
+//!
+//! 1. **detect** — rebuild the Verlet lists if something moved more than the skin allows;
+//! 2. **bond forces** — co-rotational deformation → bond law → end loads, stresses, E.45–E.46 damping;
+//! 3. **contact forces** — Hertz–Mindlin between particles, then against geometry;
+//! 4. **integrate** — clumps gather member forces; particles, clumps and geometry advance;
+//! 5. **update bonds** — bonds whose stress reached their strength break, for good;
+//! 6. **diagnostics** — energies, counts.
+//!
+//! Nothing allocates; every error leaves the world as it was before the call (stage 1
+//! fails before anything moves; the stability check runs before stage 1).
+
+mod build;
+mod snapshot;
+mod step;
+
+use heapless::Vec as HVec;
+
+use crate::body::{Clump, Particle};
+use crate::bond::{self, Bond, BondClass, BondStiffness, FailureMode, MAX_BOND_CLASSES};
+use crate::buffers::WorldBuffers;
+use crate::contact::{ClumpRestitution, MeshContacts, Pair, WallPair};
+use crate::detect::CellGrid;
+use crate::diagnostics::Diagnostics;
+use crate::error::{check_finite, Error, Result, Store, TimeStepCriterion};
+use crate::geometry::{GeometryBody, ShapeEntry};
+use crate::integrate::Integrator;
+use crate::material::{Interaction, Material, PairProps, MAX_MATERIALS};
+use crate::math::{is_finite, Vec3};
+use crate::storage::{Pool, Storage};
+
+/// Settings of a world.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WorldConfig {
+    /// Time step (s).
+    pub dt: f64,
+    /// Gravity (m/s²).
+    pub gravity: Vec3,
+    /// Integration scheme.
+    pub integrator: Integrator,
+    /// Density (mass) scaling factor ≥ 1 applied to all inertia, not to weight (quasi-static
+    /// acceleration; report it with the results).
+    pub density_scale: f64,
+    /// Verlet skin (m); 0 picks half the smallest particle radius at the first build.
+    pub skin: f64,
+    /// Seed of the PCG stream for bond strengths.
+    pub seed: u64,
+    /// Refuse a time step above the stability limit (on by default).
+    pub check_time_step: bool,
+    /// How clump impacts are damped: per member sphere (E.6, default) or as one body.
+    pub clump_restitution: ClumpRestitution,
+    /// How a sphere's contacts with the triangles of one body count (merged by default).
+    pub mesh_contacts: MeshContacts,
+}
+
+impl Default for WorldConfig {
+    fn default() -> Self {
+        WorldConfig {
+            dt: 1e-7,
+            gravity: Vec3::zeros(),
+            integrator: Integrator::SymplecticEuler,
+            density_scale: 1.0,
+            skin: 0.0,
+            seed: 0,
+            check_time_step: true,
+            clump_restitution: ClumpRestitution::Spheres,
+            mesh_contacts: MeshContacts::Merged,
+        }
+    }
+}
+
+/// Stability limits of the current world (s).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StabilityLimit {
+    /// Rayleigh time of the smallest particle (Eq. 2.5), with density scaling.
+    pub rayleigh: f64,
+    /// 2/ω_max of the bonded network (block-Gershgorin bound); with explicit Euler
+    /// times ι_min/π (ι_min the weakest bond damping; 0 without damping: refused).
+    pub bond: f64,
+}
+
+impl StabilityLimit {
+    /// The binding limit and its criterion.
+    pub fn limit(&self) -> (f64, TimeStepCriterion) {
+        if self.rayleigh <= self.bond {
+            (self.rayleigh, TimeStepCriterion::Rayleigh)
+        } else {
+            (self.bond, TimeStepCriterion::BondStiffness)
+        }
+    }
+}
+
+type Buf<S, T> = <S as Storage>::Buf<T>;
+
+/// A DEM world over caller-provided storage `S`.
+pub struct World<S: Storage> {
+    config: WorldConfig,
+    particles: Pool<Buf<S, Particle>>,
+    reference_positions: Buf<S, crate::math::Vec3>,
+    particle_scratch: Buf<S, [f64; 2]>,
+    grid: CellGrid<Buf<S, u32>, Buf<S, [i32; 3]>>,
+    clumps: Pool<Buf<S, Clump>>,
+    bonds: Pool<Buf<S, Bond>>,
+    bond_order: Buf<S, u32>,
+    pairs: Pool<Buf<S, Pair>>,
+    pairs_scratch: Pool<Buf<S, Pair>>,
+    wall_pairs: Pool<Buf<S, WallPair>>,
+    wall_pairs_scratch: Pool<Buf<S, WallPair>>,
+    bodies: Pool<Buf<S, GeometryBody>>,
+    shapes: Pool<Buf<S, ShapeEntry>>,
+    materials: HVec<Material, MAX_MATERIALS>,
+    interactions: [[Interaction; MAX_MATERIALS]; MAX_MATERIALS],
+    props: [[PairProps; MAX_MATERIALS]; MAX_MATERIALS],
+    classes: HVec<BondClass, MAX_BOND_CLASSES>,
+    rng: bond::strength::StrengthStream,
+    diagnostics: Diagnostics,
+    /// Verlet lists must be rebuilt before the next force evaluation.
+    lists_stale: bool,
+    walls_stale: bool,
+    /// Skin in use (m) once the first build fixed it.
+    skin: f64,
+    r_max: f64,
+    stability: Option<StabilityLimit>,
+    /// `bond_order` is sorted for the current bonds.
+    order_valid: bool,
+    /// Bonds whose stress reached their strength in the bond stage of this step.
+    pending_breaks: HVec<(u32, FailureMode), 256>,
+    pending_overflow: bool,
+}
+
+impl<S: Storage> World<S> {
+    /// Create an empty world in `buffers`.
+    pub fn new(buffers: WorldBuffers<S>, config: WorldConfig) -> Result<Self> {
+        validate_config(&config)?;
+        let np = buffers.particles.len();
+        if buffers.reference_positions.len() != np || buffers.particle_scratch.len() != np {
+            return Err(Error::BufferMismatch { what: "per-particle buffers must have the particle capacity" });
+        }
+        if buffers.bond_order.len() != buffers.bonds.len() {
+            return Err(Error::BufferMismatch { what: "bond_order must have the bond capacity" });
+        }
+        if buffers.pairs_scratch.len() != buffers.pairs.len() || buffers.wall_pairs_scratch.len() != buffers.wall_pairs.len() {
+            return Err(Error::BufferMismatch { what: "pair scratch buffers must match their lists" });
+        }
+        if buffers.cell_entries.len() != np {
+            return Err(Error::BufferMismatch { what: "cell_entries must have the particle capacity" });
+        }
+        let default_props = PairProps { e_star: 0.0, g_star: 0.0, beta: 0.0, friction: 0.0, rolling_friction: 0.0 };
+        Ok(World {
+            config,
+            particles: Pool::new(buffers.particles, Store::Particles),
+            reference_positions: buffers.reference_positions,
+            particle_scratch: buffers.particle_scratch,
+            grid: CellGrid::new(buffers.cell_starts, buffers.cell_entries, buffers.cell_coords)?,
+            clumps: Pool::new(buffers.clumps, Store::Clumps),
+            bonds: Pool::new(buffers.bonds, Store::Bonds),
+            bond_order: buffers.bond_order,
+            pairs: Pool::new(buffers.pairs, Store::Contacts),
+            pairs_scratch: Pool::new(buffers.pairs_scratch, Store::Contacts),
+            wall_pairs: Pool::new(buffers.wall_pairs, Store::GeometryContacts),
+            wall_pairs_scratch: Pool::new(buffers.wall_pairs_scratch, Store::GeometryContacts),
+            bodies: Pool::new(buffers.geometry_bodies, Store::GeometryBodies),
+            shapes: Pool::new(buffers.shapes, Store::Shapes),
+            materials: HVec::new(),
+            interactions: [[Interaction::default(); MAX_MATERIALS]; MAX_MATERIALS],
+            props: [[default_props; MAX_MATERIALS]; MAX_MATERIALS],
+            classes: HVec::new(),
+            rng: bond::strength::StrengthStream::new(config.seed),
+            diagnostics: Diagnostics::default(),
+            lists_stale: true,
+            walls_stale: true,
+            skin: config.skin,
+            r_max: 0.0,
+            stability: None,
+            order_valid: true,
+            pending_breaks: HVec::new(),
+            pending_overflow: false,
+        })
+    }
+
+    // --------------------------------------------------------------- internals
+
+    fn structure_changed(&mut self) {
+        self.lists_stale = true;
+        self.walls_stale = true;
+        self.stability = None;
+    }
+
+    /// After bonds `start..` were pushed: refresh the sorted order and the lists.
+    fn bonds_changed(&mut self) {
+        self.order_valid = false;
+        self.sort_bonds();
+        self.structure_changed();
+    }
+
+    /// Sort `bond_order` by particle pair (only after bonds were added).
+    fn sort_bonds(&mut self) {
+        if self.order_valid {
+            return;
+        }
+        self.order_valid = true;
+        let len = self.bonds.len();
+        for k in 0..len {
+            self.bond_order[k] = k as u32;
+        }
+        let bonds = self.bonds.as_slice();
+        self.bond_order[..len].sort_unstable_by_key(|&k| (bonds[k as usize].key(), k));
+    }
+
+    fn material(&self, m: u16) -> Result<&Material> {
+        self.materials.get(m as usize).ok_or(Error::InvalidIndex { store: Store::Materials, index: m as usize })
+    }
+
+    // ---------------------------------------------------------------- queries
+
+    /// Settings.
+    pub fn config(&self) -> &WorldConfig {
+        &self.config
+    }
+    /// Diagnostics of the last step.
+    pub fn diagnostics(&self) -> &Diagnostics {
+        &self.diagnostics
+    }
+    /// Simulated time (s).
+    pub fn time(&self) -> f64 {
+        self.diagnostics.time
+    }
+    /// Particles.
+    pub fn particles(&self) -> &[Particle] {
+        self.particles.as_slice()
+    }
+    /// Clumps.
+    pub fn clumps(&self) -> &[Clump] {
+        self.clumps.as_slice()
+    }
+    /// Bonds.
+    pub fn bonds(&self) -> &[Bond] {
+        self.bonds.as_slice()
+    }
+    /// Bond classes.
+    pub fn bond_classes(&self) -> &[BondClass] {
+        &self.classes
+    }
+    /// Materials.
+    pub fn materials(&self) -> &[Material] {
+        &self.materials
+    }
+    /// Geometry bodies.
+    pub fn geometry_bodies(&self) -> &[GeometryBody] {
+        self.bodies.as_slice()
+    }
+    /// Shapes.
+    pub fn shapes(&self) -> &[ShapeEntry] {
+        self.shapes.as_slice()
+    }
+    /// Verlet pairs (candidates and contacts).
+    pub fn pairs(&self) -> &[Pair] {
+        self.pairs.as_slice()
+    }
+    /// Particle–geometry pairs.
+    pub fn wall_pairs(&self) -> &[WallPair] {
+        self.wall_pairs.as_slice()
+    }
+    /// Skin in use (m) (0 until the first step fixes the default).
+    pub fn skin(&self) -> f64 {
+        self.skin
+    }
+    /// Capacities of the buffers.
+    pub fn capacity(&self) -> crate::Capacity {
+        crate::Capacity {
+            particles: self.particles.capacity(),
+            clumps: self.clumps.capacity(),
+            bonds: self.bonds.capacity(),
+            contacts: self.pairs.capacity(),
+            geometry_contacts: self.wall_pairs.capacity(),
+            geometry_bodies: self.bodies.capacity(),
+            shapes: self.shapes.capacity(),
+        }
+    }
+    /// Bond stiffness a bond of class `c` between particles `a`, `b` would get now.
+    pub fn bond_stiffness_for(&self, a: u32, b: u32, c: u16) -> Result<BondStiffness> {
+        let pa = self.particles.get(a as usize)?;
+        let pb = self.particles.get(b as usize)?;
+        let class = self.classes.get(c as usize).ok_or(Error::InvalidIndex { store: Store::BondClasses, index: c as usize })?;
+        Ok(BondStiffness::new(class, pa.radius, pb.radius, (pb.position - pa.position).norm()))
+    }
+}
+
+fn validate_config(c: &WorldConfig) -> Result<()> {
+    check_finite("dt", c.dt, true)?;
+    if !is_finite(&c.gravity) {
+        return Err(Error::InvalidParameter { name: "gravity", value: f64::NAN });
+    }
+    if !(c.density_scale >= 1.0 && c.density_scale.is_finite()) {
+        return Err(Error::InvalidParameter { name: "density_scale", value: c.density_scale });
+    }
+    if !(c.skin >= 0.0 && c.skin.is_finite()) {
+        return Err(Error::InvalidParameter { name: "skin", value: c.skin });
+    }
+    Ok(())
+}

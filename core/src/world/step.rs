@@ -1,0 +1,634 @@
+//! The step pipeline and its stages (see the [module documentation](super)).
+
+use crate::body::{Clump, Motion, Particle};
+use crate::bond::{self, breakage, kinematics, BondStatus, FailureMode, MAX_BOND_CLASSES};
+use crate::contact::hertz_mindlin::HertzMindlin;
+use crate::contact::{ClumpRestitution, ContactInput, ContactLaw, MeshContacts, WallPair};
+use crate::detect;
+use crate::diagnostics::Diagnostics;
+use crate::error::{Error, Result};
+use crate::geometry::{proximity, GeometryBody, Shape, ShapeEntry};
+use crate::integrate::{self, Integrator};
+use crate::material::PairProps;
+use crate::math::{is_finite, rotation_vector, Vec3};
+use crate::storage::Storage;
+use crate::timestep;
+
+use super::{StabilityLimit, World};
+
+impl<S: Storage> World<S> {
+    /// Stability limits of the current world (computed once per change of structure).
+    pub fn stability_limit(&mut self) -> StabilityLimit {
+        if let Some(s) = self.stability {
+            return s;
+        }
+        self.sort_bonds();
+        let s = self.config.density_scale;
+        let mut rayleigh = f64::INFINITY;
+        // Held particles (Fixed, Prescribed) do not respond, so they set no limit.
+        for p in self.particles.as_slice().iter().filter(|p| matches!(p.motion, Motion::Free | Motion::ClumpMember)) {
+            let m = &self.materials[p.material as usize];
+            rayleigh = rayleigh.min(timestep::rayleigh(p.radius, m, s));
+        }
+        let mut bond = timestep::bond_stability_limit(
+            self.particles.as_slice(),
+            self.clumps.as_slice(),
+            self.bonds.as_slice(),
+            s,
+            &mut self.particle_scratch,
+        );
+        if self.config.integrator == Integrator::ExplicitEuler && bond.is_finite() {
+            // Forward Euler amplifies an undamped oscillation every step by ~1 + (ω dt)²/2;
+            // the non-viscous damping removes ~ι of it per half cycle. Stable while
+            // π ω dt < 2 ι, i.e. dt < (ι/π) · (2/ω): scale the bound by the weakest damping.
+            let classes = &self.classes;
+            let iota = self.bonds.as_slice().iter().filter(|b| b.is_intact()).fold(f64::INFINITY, |m, b| m.min(classes[b.class as usize].damping));
+            bond *= iota / core::f64::consts::PI;
+        }
+        let lim = StabilityLimit { rayleigh, bond };
+        self.stability = Some(lim);
+        lim
+    }
+
+    /// Advance one time step through the stages of the pipeline.
+    pub fn step(&mut self) -> Result<()> {
+        let dt = self.config.dt;
+        if self.config.check_time_step {
+            let (limit, criterion) = self.stability_limit().limit();
+            if dt > limit {
+                return Err(Error::UnstableTimeStep { dt, limit, criterion });
+            }
+        }
+        self.sort_bonds();
+        self.detect()?;
+        let mut d = self.diagnostics;
+        d.broken_this_step = 0;
+        self.clear_forces();
+        self.bond_forces(&mut d);
+        self.clump_contact_stiffness();
+        self.contact_forces(&mut d);
+        self.geometry_forces(&mut d);
+        self.gather_clump_forces();
+        self.bond_damping(&mut d)?;
+        self.integrate(&mut d);
+        self.update_bonds(&mut d);
+        d.step += 1;
+        d.time += dt;
+        self.diagnostics = d;
+        Ok(())
+    }
+
+    /// Take `n` steps; stops at the first error.
+    pub fn step_n(&mut self, n: u64) -> Result<()> {
+        for _ in 0..n {
+            self.step()?;
+        }
+        Ok(())
+    }
+
+    // ------------------------------------------------------------------ stages
+
+    /// Stage 1: rebuild the Verlet lists when the skin no longer covers the motion since
+    /// the last build.
+    fn detect(&mut self) -> Result<()> {
+        if self.particles.is_empty() {
+            return Ok(());
+        }
+        if self.skin <= 0.0 {
+            let r_min = self.particles.as_slice().iter().fold(f64::INFINITY, |m, p| m.min(p.radius));
+            self.skin = 0.5 * r_min;
+        }
+        let n = self.particles.len();
+        let ps = self.particles.as_slice();
+        let disp = libm::sqrt(detect::max_displacement_sq(ps, &self.reference_positions[..n]));
+        let pairs_stale = self.lists_stale || disp >= 0.5 * self.skin;
+        let mut geo_disp = 0.0f64;
+        for b in self.bodies.as_slice() {
+            let turn = rotation_vector(&(b.orientation * b.built_orientation.inverse())).norm();
+            geo_disp = geo_disp.max((b.position - b.built_position).norm() + turn * b.reach);
+        }
+        let walls_stale = self.walls_stale || pairs_stale || disp + geo_disp >= self.skin;
+        if !pairs_stale && !walls_stale {
+            return Ok(());
+        }
+        let r_max = ps.iter().fold(0.0f64, |m, p| m.max(p.radius));
+        if pairs_stale {
+            detect::rebuild_pairs(
+                ps,
+                &mut self.grid,
+                self.skin,
+                r_max,
+                self.bonds.as_slice(),
+                &self.bond_order[..self.bonds.len()],
+                &mut self.pairs,
+                &mut self.pairs_scratch,
+            )?;
+        }
+        if walls_stale && !self.shapes.is_empty() {
+            if let Err(e) = detect::rebuild_wall_pairs(
+                ps,
+                self.bodies.as_slice(),
+                self.shapes.as_slice(),
+                self.skin,
+                &mut self.wall_pairs,
+                &mut self.wall_pairs_scratch,
+            ) {
+                // The particle list was rebuilt against the current positions; keep the
+                // old references so the next attempt rebuilds both again.
+                self.lists_stale = true;
+                return Err(e);
+            }
+            for b in self.bodies.as_mut_slice() {
+                b.built_position = b.position;
+                b.built_orientation = b.orientation;
+                let far = ps.iter().fold(0.0f64, |m, p| m.max((p.position - b.position).norm()));
+                b.reach = far + r_max + self.skin;
+            }
+        }
+        if pairs_stale || walls_stale {
+            // Both lists now hold for the current positions: one reference for both.
+            for (r, p) in self.reference_positions.iter_mut().zip(ps) {
+                *r = p.position;
+            }
+            if pairs_stale {
+                self.diagnostics.rebuilds[0] += 1;
+            }
+            self.diagnostics.rebuilds[1] += 1;
+        }
+        // A particle rebuild without a wall rebuild would shift the reference under the
+        // wall list; the condition above rebuilds walls whenever pairs are rebuilt.
+        self.lists_stale = false;
+        self.walls_stale = false;
+        self.r_max = r_max;
+        Ok(())
+    }
+
+    /// Start the force sums: external loads and weight (unscaled mass).
+    fn clear_forces(&mut self) {
+        let g = self.config.gravity;
+        for p in self.particles.as_mut_slice() {
+            p.force = p.external_force;
+            p.torque = p.external_torque;
+            p.damping = 0.0;
+            if p.motion != Motion::ClumpMember {
+                p.force += g * p.mass;
+            }
+        }
+        for c in self.clumps.as_mut_slice() {
+            c.force = g * c.mass;
+            c.torque = Vec3::zeros();
+        }
+        for b in self.bodies.as_mut_slice() {
+            b.force = Vec3::zeros();
+            b.torque = Vec3::zeros();
+        }
+    }
+
+    /// Stage 2: bond forces.
+    fn bond_forces(&mut self, d: &mut Diagnostics) {
+        let ps = self.particles.as_mut_slice();
+        let classes = &self.classes;
+        let mut energy = 0.0;
+        let mut dissipated = 0.0;
+        let mut intact = 0u32;
+        let pending = &mut self.pending_breaks;
+        let overflow = &mut self.pending_overflow;
+        pending.clear();
+        *overflow = false;
+        for (k, b) in self.bonds.as_mut_slice().iter_mut().enumerate() {
+            if !b.is_intact() {
+                continue;
+            }
+            intact += 1;
+            let (ia, ib) = (b.a as usize, b.b as usize);
+            let (pa, pb) = (&ps[ia], &ps[ib]);
+            let (def, r) = kinematics::deformation(b, &pa.position, &pa.orientation, &pb.position, &pb.orientation);
+            let class = &classes[b.class as usize];
+            let resp = bond::respond(class, &b.stiffness, &def, &mut b.plastic);
+            b.load = resp.load;
+            if class.can_break() {
+                if let Some(mode) = breakage::check(&breakage::stresses(&b.stiffness, &resp.load), &b.strength) {
+                    if pending.push((k as u32, mode)).is_err() {
+                        *overflow = true;
+                    }
+                }
+            }
+            energy += resp.strain_energy;
+            dissipated += resp.plastic_work;
+            // Loads on the particles: A gets +F_B (see LocalLoad), B gets −F_B.
+            let f = r * resp.load.force_b;
+            let ta = -(r * resp.load.moment_a);
+            let tb = -(r * resp.load.moment_b);
+            let iota = class.damping;
+            let pa = &mut ps[ia];
+            pa.force += f;
+            pa.torque += ta;
+            pa.damping = pa.damping.max(iota);
+            let pb = &mut ps[ib];
+            pb.force -= f;
+            pb.torque += tb;
+            pb.damping = pb.damping.max(iota);
+        }
+        d.bond_energy = energy;
+        d.dissipated_energy += dissipated;
+        d.bonds_intact = intact;
+    }
+
+    /// Stage 3 (before the contact forces): the total normal stiffness of each clump's
+    /// contacts, by which they share the clump's mass (`inertial`), and, for body restitution,
+    /// its summed spring force and deepest overlap (`Clump::contact_exponent`). Only clump
+    /// members count.
+    fn clump_contact_stiffness(&mut self) {
+        if self.clumps.is_empty() {
+            return;
+        }
+        let cs = self.clumps.as_mut_slice();
+        for c in cs.iter_mut() {
+            c.contact_stiffness = 0.0;
+            c.contact_spring_force = 0.0;
+            c.contact_depth = 0.0;
+        }
+        let add = |c: &mut Clump, props: &PairProps, radius: f64, overlap: f64| {
+            c.contact_stiffness += HertzMindlin.normal_stiffness(props, radius, overlap);
+            c.contact_spring_force += HertzMindlin.normal_spring_force(props, radius, overlap);
+            c.contact_depth = c.contact_depth.max(overlap);
+        };
+        let ps = self.particles.as_slice();
+        for pair in self.pairs.as_slice() {
+            let (a, b) = (&ps[pair.i as usize], &ps[pair.j as usize]);
+            if a.motion != Motion::ClumpMember && b.motion != Motion::ClumpMember {
+                continue;
+            }
+            let reach = a.radius + b.radius;
+            let overlap = reach - (a.position - b.position).norm();
+            if overlap > 0.0 {
+                let props = &self.props[a.material as usize][b.material as usize];
+                for p in [a, b] {
+                    if p.motion == Motion::ClumpMember {
+                        add(&mut cs[p.clump as usize], props, a.radius * b.radius / reach, overlap);
+                    }
+                }
+            }
+        }
+        let (bodies, shapes) = (self.bodies.as_slice(), self.shapes.as_slice());
+        for w in self.wall_pairs.as_slice() {
+            let a = &ps[w.particle as usize];
+            if a.motion != Motion::ClumpMember {
+                continue;
+            }
+            let sh = &shapes[w.shape as usize];
+            let body = &bodies[sh.body as usize];
+            let overlap = a.radius - proximity(&sh.shape, body, &a.position).distance;
+            if overlap > 0.0 {
+                let props = &self.props[a.material as usize][body.material as usize];
+                add(&mut cs[a.clump as usize], props, a.radius, overlap);
+            }
+        }
+    }
+
+    /// Stage 3a: particle–particle contacts (Hertz–Mindlin).
+    fn contact_forces(&mut self, d: &mut Diagnostics) {
+        let dt = self.config.dt;
+        let s = self.config.density_scale;
+        let mode = self.config.clump_restitution;
+        let ps = self.particles.as_mut_slice();
+        let cs = self.clumps.as_slice();
+        let mut energy = 0.0;
+        let mut power = 0.0;
+        let mut touching = 0u32;
+        for pair in self.pairs.as_mut_slice() {
+            let (i, j) = (pair.i as usize, pair.j as usize);
+            let (a, b) = (&ps[i], &ps[j]);
+            let delta = a.position - b.position;
+            let reach = a.radius + b.radius;
+            let dist2 = delta.norm_squared();
+            if dist2 >= reach * reach {
+                pair.touching = false;
+                pair.tangential = Vec3::zeros();
+                continue;
+            }
+            let dist = libm::sqrt(dist2);
+            let n = delta / dist;
+            let overlap = reach - dist;
+            let lever_i = a.radius - 0.5 * overlap;
+            let lever_j = b.radius - 0.5 * overlap;
+            let xc = b.position + n * lever_j;
+            let va = a.velocity + a.angular_velocity.cross(&(xc - a.position));
+            let vb = b.velocity + b.angular_velocity.cross(&(xc - b.position));
+            let props = &self.props[a.material as usize][b.material as usize];
+            let radius = a.radius * b.radius / reach;
+            // Only a clump member's mass depends on it (`inertial`).
+            let k_n = if a.motion == Motion::ClumpMember || b.motion == Motion::ClumpMember { HertzMindlin.normal_stiffness(props, radius, overlap) } else { 0.0 };
+            let (ma, ia) = inertial(a, cs, s, k_n);
+            let (mb, ib) = inertial(b, cs, s, k_n);
+            if !ma.is_finite() && !mb.is_finite() {
+                // Two held bodies (a member of a held clump and a held particle or clump):
+                // neither responds, and their infinite masses would make the dashpot ∞·0.
+                pair.touching = false;
+                pair.tangential = Vec3::zeros();
+                continue;
+            }
+            let input = ContactInput {
+                normal: n,
+                overlap,
+                relative_velocity: va - vb,
+                relative_angular_velocity: a.angular_velocity - b.angular_velocity,
+                radius,
+                mass: harmonic(ma, mb),
+                inertia: harmonic(ia, ib),
+                lever_i,
+                lever_j,
+                dt,
+                body_exponent: body_exponent(a, cs, mode).or_else(|| body_exponent(b, cs, mode)),
+            };
+            let out = HertzMindlin.evaluate(props, &input, &mut pair.tangential);
+            pair.touching = true;
+            touching += 1;
+            energy += out.elastic_energy;
+            power += out.dissipation;
+            let (pa_pos, pb_pos) = (a.position, b.position);
+            let pa = &mut ps[i];
+            pa.force += out.force;
+            pa.torque += (xc - pa_pos).cross(&out.force) + out.rolling_torque_i;
+            let pb = &mut ps[j];
+            pb.force -= out.force;
+            pb.torque += (xc - pb_pos).cross(&-out.force) + out.rolling_torque_j;
+        }
+        d.contact_energy = energy;
+        d.dissipated_energy += power * dt;
+        d.contacts = touching;
+        d.contact_candidates = self.pairs.len() as u32;
+    }
+
+    /// Stage 3b: particle–geometry contacts; reaction force and torque on each body.
+    fn geometry_forces(&mut self, d: &mut Diagnostics) {
+        let dt = self.config.dt;
+        let s = self.config.density_scale;
+        let mode = self.config.clump_restitution;
+        let ps = self.particles.as_mut_slice();
+        let cs = self.clumps.as_slice();
+        let bodies = self.bodies.as_mut_slice();
+        let shapes = self.shapes.as_slice();
+        let mut energy = 0.0;
+        let mut power = 0.0;
+        let mut touching = 0u32;
+        let merge = self.config.mesh_contacts == MeshContacts::Merged;
+        let walls = self.wall_pairs.as_mut_slice();
+        for k in 0..walls.len() {
+            let w = &walls[k];
+            let i = w.particle as usize;
+            let sh = &shapes[w.shape as usize];
+            let a = &ps[i];
+            let body = &bodies[sh.body as usize];
+            let prox = proximity(&sh.shape, body, &a.position);
+            let overlap = a.radius - prox.distance;
+            if overlap <= 0.0 || (merge && shadowed_on_mesh(walls, shapes, bodies, k, a, &prox, overlap)) {
+                let w = &mut walls[k];
+                w.touching = false;
+                w.tangential = Vec3::zeros();
+                continue;
+            }
+            let w = &mut walls[k];
+            let xc = prox.point;
+            let va = a.velocity + a.angular_velocity.cross(&(xc - a.position));
+            let props = &self.props[a.material as usize][body.material as usize];
+            let k_n = if a.motion == Motion::ClumpMember { HertzMindlin.normal_stiffness(props, a.radius, overlap) } else { 0.0 };
+            let (m, inertia) = inertial(a, cs, s, k_n);
+            if !m.is_finite() {
+                // A member of a held clump against geometry: nothing responds.
+                w.touching = false;
+                w.tangential = Vec3::zeros();
+                continue;
+            }
+            let input = ContactInput {
+                normal: prox.normal,
+                overlap,
+                relative_velocity: va - body.point_velocity(&xc),
+                relative_angular_velocity: a.angular_velocity - body.angular_velocity,
+                radius: a.radius,
+                mass: m,
+                inertia,
+                lever_i: (xc - a.position).norm(),
+                lever_j: 0.0,
+                dt,
+                body_exponent: body_exponent(a, cs, mode),
+            };
+            let out = HertzMindlin.evaluate(props, &input, &mut w.tangential);
+            w.touching = true;
+            touching += 1;
+            energy += out.elastic_energy;
+            power += out.dissipation;
+            let pos = a.position;
+            let pa = &mut ps[i];
+            pa.force += out.force;
+            pa.torque += (xc - pos).cross(&out.force) + out.rolling_torque_i;
+            let body = &mut bodies[sh.body as usize];
+            body.force -= out.force;
+            // The rolling-friction torque acts on the body too (equal and opposite).
+            body.torque += (xc - body.position).cross(&-out.force) - out.rolling_torque_i;
+        }
+        for b in bodies.iter_mut() {
+            // Power the body delivers to the particles: −(F_r·v + τ_r·ω).
+            b.work -= (b.force.dot(&b.velocity) + b.torque.dot(&b.angular_velocity)) * dt;
+        }
+        d.contact_energy += energy;
+        d.dissipated_energy += power * dt;
+        d.geometry_contacts = touching;
+        d.geometry_candidates = self.wall_pairs.len() as u32;
+    }
+
+    /// Sum member forces into their clumps (force, and torque about the centre of mass).
+    fn gather_clump_forces(&mut self) {
+        let ps = self.particles.as_slice();
+        for c in self.clumps.as_mut_slice() {
+            let first = c.first_member as usize;
+            for p in &ps[first..first + c.member_count as usize] {
+                c.force += p.force;
+                c.torque += (p.position - c.position).cross(&p.force) + p.torque;
+            }
+        }
+    }
+
+    /// End of stage 3: the non-viscous damping of E.45–E.46 on bonded bodies.
+    ///
+    /// Applied, as in Cundall's local damping, to the unbalanced force and moment of each
+    /// bonded particle (or clump): F_d,k = −ι |F_k| sign(v_k) per component. Applied per
+    /// bond instead, it would act like dry friction (ι·|F_bond| can exceed the unbalanced
+    /// force) and stop a loaded structure short of equilibrium.
+    ///
+    /// The same pass refuses non-finite forces (a blow-up) before anything moves.
+    fn bond_damping(&mut self, d: &mut Diagnostics) -> Result<()> {
+        let dt = self.config.dt;
+        let mut dissipated = 0.0;
+        for (i, p) in self.particles.as_mut_slice().iter_mut().enumerate() {
+            if !(is_finite(&p.force) && is_finite(&p.torque)) {
+                return Err(Error::NonFiniteState { particle: i });
+            }
+            if p.damping > 0.0 && p.motion == Motion::Free {
+                let fd = damp(&p.force, &p.velocity, p.damping);
+                let td = damp(&p.torque, &p.angular_velocity, p.damping);
+                dissipated -= (fd.dot(&p.velocity) + td.dot(&p.angular_velocity)) * dt;
+                p.force += fd;
+                p.torque += td;
+            }
+        }
+        let ps = self.particles.as_slice();
+        for c in self.clumps.as_mut_slice() {
+            let first = c.first_member as usize;
+            let iota = ps[first..first + c.member_count as usize].iter().fold(0.0f64, |m, p| m.max(p.damping));
+            if iota > 0.0 && c.motion == Motion::Free {
+                let fd = damp(&c.force, &c.velocity, iota);
+                let td = damp(&c.torque, &c.angular_velocity, iota);
+                dissipated -= (fd.dot(&c.velocity) + td.dot(&c.angular_velocity)) * dt;
+                c.force += fd;
+                c.torque += td;
+            }
+        }
+        d.dissipated_energy += dissipated;
+        Ok(())
+    }
+
+    /// Stage 4: advance particles, clumps (and their members) and geometry.
+    fn integrate(&mut self, d: &mut Diagnostics) {
+        let dt = self.config.dt;
+        let s = self.config.density_scale;
+        let scheme = self.config.integrator;
+        let e1 = integrate::particles(self.particles.as_mut_slice(), dt, s, scheme);
+        let e2 = integrate::clumps(self.clumps.as_mut_slice(), dt, s, scheme);
+        integrate::place_members(self.clumps.as_slice(), self.particles.as_mut_slice());
+        integrate::geometry(self.bodies.as_mut_slice(), dt);
+        d.kinetic_energy = e1.kinetic + e2.kinetic;
+    }
+
+    /// Stage 5: break bonds whose stress of this step reached their strength (found by
+    /// stage 2; a full rescan only if more broke in one step than the pending list holds).
+    fn update_bonds(&mut self, d: &mut Diagnostics) {
+        if self.pending_breaks.is_empty() && !self.pending_overflow {
+            return;
+        }
+        if self.pending_overflow {
+            for k in 0..self.bonds.len() {
+                let b = &self.bonds.as_slice()[k];
+                if b.is_intact() && self.classes[b.class as usize].can_break() {
+                    if let Some(mode) = breakage::check(&b.stresses(), &b.strength) {
+                        self.break_bond(k, mode, d);
+                    }
+                }
+            }
+        } else {
+            for i in 0..self.pending_breaks.len() {
+                let (k, mode) = self.pending_breaks[i];
+                self.break_bond(k as usize, mode, d);
+            }
+        }
+        self.pending_breaks.clear();
+        self.pending_overflow = false;
+        // The pair now touches by Hertz–Mindlin: it must enter the Verlet list. (The cached
+        // stability limit stays valid: breaking only lowers stiffness.)
+        self.lists_stale = true;
+    }
+
+    /// Break bond `k` in `mode` for good and count it.
+    fn break_bond(&mut self, k: usize, mode: FailureMode, d: &mut Diagnostics) {
+        let b = &mut self.bonds.as_mut_slice()[k];
+        b.status = BondStatus::Broken(mode);
+        b.broken_at_step = d.step;
+        d.broken_this_step += 1;
+        d.bonds_intact -= 1;
+        if (b.class as usize) < MAX_BOND_CLASSES {
+            d.broken_per_class[b.class as usize] += 1;
+        }
+        d.broken_per_mode[match mode {
+            FailureMode::Tension => 0,
+            FailureMode::Compression => 1,
+            FailureMode::Shear => 2,
+        }] += 1;
+        // Elastic energy of the bond at break (axial + bending/torsion, to first order).
+        let (l, st) = (&b.load, &b.stiffness);
+        d.released_energy += 0.5 * l.axial() * l.axial() / st.k1
+            + 0.5 * (l.moment_a.norm_squared() + l.moment_b.norm_squared()) / st.k5.max(st.k4);
+    }
+}
+
+/// Non-viscous damping of E.45/E.46: −ι |F_k| sign(v_k) per component.
+#[inline]
+fn damp(f: &Vec3, v: &Vec3, iota: f64) -> Vec3 {
+    let c = |fk: f64, vk: f64| if vk == 0.0 { 0.0 } else { -iota * libm::fabs(fk) * libm::copysign(1.0, vk) };
+    Vec3::new(c(f.x, v.x), c(f.y, v.y), c(f.z, v.z))
+}
+
+/// True when the triangle contact `k` (particle `a`, closest point `prox`, overlap `overlap`)
+/// is the same touch as a deeper one on another triangle of the same body: its closest
+/// point lies on that triangle (a shared edge or vertex). Each triangle is a shape of its
+/// own, so without this a sphere on the diagonal of a split face, or over a face near an
+/// edge it shares, would be pushed once per triangle (twice the force on a shared edge).
+/// A contact of the same sphere elsewhere on the body (a concave corner's second face) has
+/// its closest point off the deeper triangle and stays. Equal depths: the lower index wins.
+/// The wall pairs are sorted by particle, so its candidates are the neighbours of `k`.
+#[inline]
+fn shadowed_on_mesh(walls: &[WallPair], shapes: &[ShapeEntry], bodies: &[GeometryBody], k: usize, a: &Particle, prox: &crate::geometry::Proximity, overlap: f64) -> bool {
+    let sh = &shapes[walls[k].shape as usize];
+    if !matches!(sh.shape, Shape::Triangle { .. }) {
+        return false;
+    }
+    let particle = walls[k].particle;
+    let first = walls[..k].iter().rposition(|w| w.particle != particle).map_or(0, |q| q + 1);
+    let end = walls[k + 1..].iter().position(|w| w.particle != particle).map_or(walls.len(), |q| k + 1 + q);
+    let tol = 1e-9 * a.radius;
+    (first..end).filter(|&q| q != k).any(|q| {
+        let other = &shapes[walls[q].shape as usize];
+        if other.body != sh.body || !matches!(other.shape, Shape::Triangle { .. }) {
+            return false;
+        }
+        let body = &bodies[other.body as usize];
+        let depth = a.radius - proximity(&other.shape, body, &a.position).distance;
+        let deeper = depth > overlap || (depth == overlap && q < k);
+        deeper && depth > 0.0 && proximity(&other.shape, body, &prox.point).distance <= tol
+    })
+}
+
+/// Mass and rotational inertia a contact of normal stiffness `k_n` on this particle moves
+/// (scaled); infinite when held. A clump member's contact gets the share k_n / ΣS_n of the
+/// clump's mass (ΣS_n: all its members' contacts this step, `clump_contact_stiffness`).
+/// With the whole mass at each, N contacts at once would damp √N times a single one of the
+/// same total stiffness, and a clump landing on several members would rebound lower than e
+/// (the EC radial drops).
+#[inline]
+fn inertial(p: &Particle, cs: &[Clump], s: f64, k_n: f64) -> (f64, f64) {
+    match p.motion {
+        Motion::Free => (s * p.mass, s * p.inertia),
+        Motion::ClumpMember => {
+            let c = &cs[p.clump as usize];
+            if c.motion == Motion::Free {
+                let imin = c.principal_inertia.x.min(c.principal_inertia.y).min(c.principal_inertia.z);
+                let share = if k_n > 0.0 { k_n / c.contact_stiffness.max(k_n) } else { 1.0 };
+                (s * c.mass * share, s * imin)
+            } else {
+                (f64::INFINITY, f64::INFINITY)
+            }
+        }
+        _ => (f64::INFINITY, f64::INFINITY),
+    }
+}
+
+/// The local exponent of the free clump `p` belongs to, when clump impacts are damped as one
+/// body (`ClumpRestitution::Body`); None for a lone or held particle or per-sphere damping.
+#[inline]
+fn body_exponent(p: &Particle, cs: &[Clump], mode: ClumpRestitution) -> Option<f64> {
+    match (mode, p.motion) {
+        (ClumpRestitution::Body, Motion::ClumpMember) if cs[p.clump as usize].motion == Motion::Free => cs[p.clump as usize].contact_exponent(),
+        _ => None,
+    }
+}
+
+/// a·b/(a+b), with an infinite side giving the other.
+#[inline]
+fn harmonic(a: f64, b: f64) -> f64 {
+    if !a.is_finite() {
+        b
+    } else if !b.is_finite() {
+        a
+    } else {
+        a * b / (a + b)
+    }
+}
