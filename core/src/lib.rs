@@ -39,7 +39,7 @@ pub mod vtk;
 pub mod world;
 
 pub use body::{Clump, ClumpMass, Motion, Particle, SphereDesc, NONE};
-pub use bond::{Bond, BondClass, BondStatus, FailureMode, LawKind, PlasticParams};
+pub use bond::{Bond, BondClass, BondHistory, BondStatus, FailureMode, LawKind, PlasticParams, PlasticState};
 pub use buffers::{Capacity, MemoryReport, WorldBuffers};
 pub use contact::{ClumpRestitution, MeshContacts};
 pub use diagnostics::Diagnostics;

@@ -5,10 +5,12 @@
 //! (particles, clumps, bonds, contact lists with their history, geometry, diagnostics,
 //! the random stream, the Verlet references); the configuration (materials, classes,
 //! capacities) must be the same as the world it was taken from — counts are checked.
-//! Layout: magic, version, counts, payload, FNV-1a checksum; all little-endian.
+//! Layout: magic, version, counts, payload, FNV-1a checksum; all little-endian. A bond's
+//! history is its `MAX_HISTORY` words (a change of `MAX_HISTORY` changes the layout: bump
+//! `VERSION`).
 
 use crate::body::{Clump, Motion, Particle};
-use crate::bond::{Bond, BondStatus, BondStiffness, FailureMode, LocalLoad, PlasticState};
+use crate::bond::{Bond, BondHistory, BondStatus, BondStiffness, FailureMode, LocalLoad};
 use crate::contact::{Pair, WallPair};
 use crate::diagnostics::Diagnostics;
 use crate::error::{Error, Result};
@@ -243,8 +245,7 @@ impl Snap for Bond {
         for x in self.strength {
             w.f(x);
         }
-        let p = &self.plastic;
-        for x in [p.elongation, p.rotation[0], p.rotation[1], p.accumulated_elongation, p.accumulated_rotation] {
+        for x in self.history.0 {
             w.f(x);
         }
         w.v(&self.load.force_b);
@@ -277,15 +278,13 @@ impl Snap for Bond {
             k6: r.f()?,
         };
         let strength = [r.f()?, r.f()?, r.f()?];
-        let plastic = PlasticState {
-            elongation: r.f()?,
-            rotation: [r.f()?, r.f()?],
-            accumulated_elongation: r.f()?,
-            accumulated_rotation: r.f()?,
-        };
+        let mut history = BondHistory::ZERO;
+        for x in history.0.iter_mut() {
+            *x = r.f()?;
+        }
         let load = LocalLoad { force_b: r.v()?, moment_a: r.v()?, moment_b: r.v()? };
         let broken_at_step = r.u64()?;
-        Ok(Bond { a, b, class, status, frame_in_a, frame_in_b, stiffness, strength, plastic, load, broken_at_step })
+        Ok(Bond { a, b, class, status, frame_in_a, frame_in_b, stiffness, strength, history, load, broken_at_step })
     }
 }
 

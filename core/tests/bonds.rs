@@ -257,7 +257,7 @@ fn j_plastic_bond_follows_elastic_hardening_and_unloading_slopes() {
         if mm <= 0.0 && zero_at.is_none() {
             // Linear interpolation between the last two points.
             zero_at = Some(phi + (prev.0 - phi) * (0.0 - mm) / (prev.1 - mm));
-            plastic_at_zero = w.bonds()[0].plastic.rotation[0];
+            plastic_at_zero = PlasticState::from(&w.bonds()[0].history).rotation[0];
         }
         // Keep the last point until the zero crossing has been interpolated.
         if s < n / 10 || zero_at.is_none() {
@@ -270,6 +270,6 @@ fn j_plastic_bond_follows_elastic_hardening_and_unloading_slopes() {
     assert!(rel(found, residual) < 0.02);
     assert!(rel(plastic_at_zero, residual) < 0.02);
     // Unloading further to φ = 0 yields in reverse (isotropic hardening), so φ_p falls.
-    assert!(w.bonds()[0].plastic.rotation[0] < plastic_at_zero);
+    assert!(PlasticState::from(&w.bonds()[0].history).rotation[0] < plastic_at_zero);
     assert!(w.diagnostics().dissipated_energy > 0.0);
 }

@@ -5,7 +5,7 @@
 //! E.21 has a sign slip in row 8, column 6 (+k3); the symmetric Timoshenko matrix has −k3,
 //! which is what force balance F_A + F_B = 0 requires and what is used here.
 
-use super::{BondLaw, BondStiffness, LawResponse, LocalDeformation, LocalLoad, PlasticState};
+use super::{BondHistory, BondLaw, BondStiffness, LawResponse, LocalDeformation, LocalLoad};
 use crate::math::Vec3;
 
 /// The elastic TBBM law.
@@ -30,8 +30,10 @@ pub fn strain_energy(l: &LocalLoad, dl: f64, ta: &Vec3, tb: &Vec3) -> f64 {
 }
 
 impl BondLaw for Elastic {
+    const HISTORY_LEN: usize = 0;
+
     #[inline]
-    fn respond(&self, k: &BondStiffness, def: &LocalDeformation, _state: &mut PlasticState) -> LawResponse {
+    fn respond(&self, k: &BondStiffness, def: &LocalDeformation, _history: &mut BondHistory) -> LawResponse {
         let load = beam_loads(k, def.elongation, &def.rotation_a, &def.rotation_b);
         LawResponse {
             strain_energy: strain_energy(&load, def.elongation, &def.rotation_a, &def.rotation_b),

@@ -6,7 +6,8 @@
 //! [`breakage`] (stresses E.37, E.40, E.43 against the bond's drawn strengths).
 //!
 //! A new constitutive law is a new module implementing [`BondLaw`] plus one variant of
-//! [`LawKind`].
+//! [`LawKind`] and its arm in [`respond`]. A law that keeps state between steps (plastic
+//! strains, damage) declares how many words of the bond's [`BondHistory`] it uses.
 
 pub mod breakage;
 pub mod elastic;
@@ -21,6 +22,21 @@ pub use plasticity::{PlasticParams, PlasticState};
 
 /// Most bond classes a world holds.
 pub const MAX_BOND_CLASSES: usize = 32;
+
+/// Most words of history a bond law may keep per bond (what [`plasticity`] needs).
+pub const MAX_HISTORY: usize = 5;
+
+/// Per-bond history of its law, as LAMMPS bond styles declare `nhistory`: the first
+/// [`BondLaw::HISTORY_LEN`] words belong to the bond's law, which alone reads and writes
+/// them (plasticity keeps its strains there, see [`PlasticState`]); the rest stay zero.
+/// Zero at formation.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct BondHistory(pub [f64; MAX_HISTORY]);
+
+impl BondHistory {
+    /// No history (a new bond).
+    pub const ZERO: BondHistory = BondHistory([0.0; MAX_HISTORY]);
+}
 
 /// Constitutive law of a bond class.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -211,9 +227,13 @@ pub struct LawResponse {
 
 /// A constitutive bond law: local end loads from the local deformation.
 pub trait BondLaw {
-    /// Loads for deformation `def` of a bond with constants `k`; may update `state`
-    /// (plastic strains) — called exactly once per bond per step.
-    fn respond(&self, k: &BondStiffness, def: &LocalDeformation, state: &mut PlasticState) -> LawResponse;
+    /// Words of [`BondHistory`] the law keeps (≤ [`MAX_HISTORY`]: [`respond`] refuses to
+    /// compile for a law that asks for more); 0 for a law without state.
+    const HISTORY_LEN: usize;
+
+    /// Loads for deformation `def` of a bond with constants `k`; may update the first
+    /// `HISTORY_LEN` words of `history` — called exactly once per bond per step.
+    fn respond(&self, k: &BondStiffness, def: &LocalDeformation, history: &mut BondHistory) -> LawResponse;
 }
 
 /// State of a bond.
@@ -244,8 +264,8 @@ pub struct Bond {
     pub stiffness: BondStiffness,
     /// Strengths drawn once at formation: (tensile, compressive, shear) (Pa).
     pub strength: [f64; 3],
-    /// Plastic state (zero for elastic bonds).
-    pub plastic: PlasticState,
+    /// History of the class's law (all zero for elastic bonds).
+    pub history: BondHistory,
     /// Loads of the last evaluation (local frame).
     pub load: LocalLoad,
     /// Step at which it broke (or u64::MAX).
@@ -263,7 +283,7 @@ impl Bond {
         frame_in_b: Quat::new_unchecked(nalgebra::Quaternion::new(1.0, 0.0, 0.0, 0.0)),
         stiffness: BondStiffness { radius: 0.0, area: 0.0, inertia: 0.0, length: 0.0, k1: 0.0, k3: 0.0, k4: 0.0, k5: 0.0, k6: 0.0 },
         strength: [0.0; 3],
-        plastic: PlasticState::ZERO,
+        history: BondHistory::ZERO,
         load: LocalLoad { force_b: Vec3::new(0.0, 0.0, 0.0), moment_a: Vec3::new(0.0, 0.0, 0.0), moment_b: Vec3::new(0.0, 0.0, 0.0) },
         broken_at_step: u64::MAX,
     };
@@ -294,11 +314,18 @@ pub fn pair_key(a: u32, b: u32) -> u64 {
     ((lo as u64) << 32) | hi as u64
 }
 
-/// Evaluate the law of `class` (static dispatch over [`LawKind`]).
+/// Evaluate the law of `class` (static dispatch over [`LawKind`]: one arm per law).
 #[inline]
-pub fn respond(class: &BondClass, k: &BondStiffness, def: &LocalDeformation, state: &mut PlasticState) -> LawResponse {
+pub fn respond(class: &BondClass, k: &BondStiffness, def: &LocalDeformation, history: &mut BondHistory) -> LawResponse {
     match &class.law {
-        LawKind::Elastic => elastic::Elastic.respond(k, def, state),
-        LawKind::Plastic(p) => p.respond(k, def, state),
+        LawKind::Elastic => respond_with(&elastic::Elastic, k, def, history),
+        LawKind::Plastic(p) => respond_with(p, k, def, history),
     }
+}
+
+/// `law.respond`, refusing at compile time a law that keeps more history than a bond holds.
+#[inline(always)]
+fn respond_with<L: BondLaw>(law: &L, k: &BondStiffness, def: &LocalDeformation, history: &mut BondHistory) -> LawResponse {
+    const { assert!(L::HISTORY_LEN <= MAX_HISTORY, "a bond law keeps more history than BondHistory holds (raise MAX_HISTORY)") };
+    law.respond(k, def, history)
 }

@@ -13,7 +13,7 @@
 //! back to the residual φ_p.
 
 use super::elastic::{beam_loads, strain_energy};
-use super::{BondLaw, BondStiffness, LawResponse, LocalDeformation};
+use super::{BondHistory, BondLaw, BondStiffness, LawResponse, LocalDeformation};
 use crate::math::Vec3;
 
 /// Parameters of the elastic–plastic law.
@@ -40,7 +40,8 @@ impl PlasticParams {
     }
 }
 
-/// Plastic state kept per bond.
+/// Plastic state kept per bond: the law's view of the bond's [`BondHistory`], whose words
+/// are [e_p, φ_p,y, φ_p,z, accumulated elongation, accumulated rotation].
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct PlasticState {
     /// Plastic elongation e_p (m).
@@ -57,6 +58,19 @@ impl PlasticState {
     /// No plastic strain.
     pub const ZERO: PlasticState =
         PlasticState { elongation: 0.0, rotation: [0.0; 2], accumulated_elongation: 0.0, accumulated_rotation: 0.0 };
+}
+
+impl From<&BondHistory> for PlasticState {
+    fn from(h: &BondHistory) -> Self {
+        let [elongation, ry, rz, accumulated_elongation, accumulated_rotation] = h.0;
+        PlasticState { elongation, rotation: [ry, rz], accumulated_elongation, accumulated_rotation }
+    }
+}
+
+impl From<PlasticState> for BondHistory {
+    fn from(s: PlasticState) -> Self {
+        BondHistory([s.elongation, s.rotation[0], s.rotation[1], s.accumulated_elongation, s.accumulated_rotation])
+    }
 }
 
 /// One radial return for linear isotropic hardening: trial load magnitude `trial`,
@@ -77,7 +91,10 @@ fn radial_return(trial: f64, k: f64, y0: f64, h: f64, acc: f64) -> (f64, f64) {
 }
 
 impl BondLaw for PlasticParams {
-    fn respond(&self, k: &BondStiffness, def: &LocalDeformation, state: &mut PlasticState) -> LawResponse {
+    const HISTORY_LEN: usize = 5;
+
+    fn respond(&self, k: &BondStiffness, def: &LocalDeformation, history: &mut BondHistory) -> LawResponse {
+        let mut state = PlasticState::from(&*history);
         let mut work = 0.0;
         if self.axial {
             let trial = k.k1 * (def.elongation - state.elongation);
@@ -108,6 +125,22 @@ impl BondLaw for PlasticParams {
         let tb = def.rotation_b - half;
         let dl = def.elongation - state.elongation;
         let load = beam_loads(k, dl, &ta, &tb);
+        *history = state.into();
         LawResponse { strain_energy: strain_energy(&load, dl, &ta, &tb), load, plastic_work: work }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_plastic_state_is_the_bond_history_word_for_word() {
+        let s = PlasticState { elongation: 1.0, rotation: [2.0, 3.0], accumulated_elongation: 4.0, accumulated_rotation: 5.0 };
+        let h = BondHistory::from(s);
+        assert_eq!(h.0, [1.0, 2.0, 3.0, 4.0, 5.0]);
+        assert_eq!(PlasticState::from(&h), s);
+        assert_eq!(PlasticState::from(&BondHistory::ZERO), PlasticState::ZERO);
+        assert_eq!(<PlasticParams as BondLaw>::HISTORY_LEN, super::super::MAX_HISTORY);
     }
 }

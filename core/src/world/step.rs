@@ -204,7 +204,7 @@ impl<S: Storage> World<S> {
             let (pa, pb) = (&ps[ia], &ps[ib]);
             let (def, r) = kinematics::deformation(b, &pa.position, &pa.orientation, &pb.position, &pb.orientation);
             let class = &classes[b.class as usize];
-            let resp = bond::respond(class, &b.stiffness, &def, &mut b.plastic);
+            let resp = bond::respond(class, &b.stiffness, &def, &mut b.history);
             b.load = resp.load;
             if class.can_break() {
                 if let Some(mode) = breakage::check(&breakage::stresses(&b.stiffness, &resp.load), &b.strength) {
