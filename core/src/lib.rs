@@ -41,7 +41,7 @@ pub mod world;
 pub use body::{Clump, ClumpMass, Motion, Particle, SphereDesc, NONE};
 pub use bond::{Bond, BondClass, BondHistory, BondStatus, FailureMode, LawKind, PlasticParams, PlasticState};
 pub use buffers::{Capacity, MemoryReport, WorldBuffers};
-pub use contact::{ClumpRestitution, MeshContacts};
+pub use contact::{ClumpRestitution, LawKind as ContactLawKind, MeshContacts};
 pub use diagnostics::Diagnostics;
 pub use error::{Error, Result, Store, TimeStepCriterion};
 pub use geometry::{GeometryBody, Shape};

@@ -272,6 +272,7 @@ impl Run {
             check_time_step: true,
             clump_restitution: clump_restitution(&n.clump_restitution),
             mesh_contacts: if n.mesh_contacts == "per_triangle" { MeshContacts::PerTriangle } else { MeshContacts::Merged },
+            contact_law: maizedem_core::ContactLawKind::HertzMindlin,
         };
         let mut w = World::new(WorldBuffers::with_capacity(cap), config)?;
         let mut names = Names {

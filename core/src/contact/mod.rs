@@ -2,7 +2,11 @@
 //!
 //! A contact law turns the geometry of one contact (normal, overlap, relative velocities)
 //! and its history into forces and torques. [`hertz_mindlin`] is the thesis's law (E.1–E.14
-//! with rolling friction); another law is a new module implementing [`ContactLaw`].
+//! with rolling friction). The world picks one by [`LawKind`] (`WorldConfig::contact_law`)
+//! and calls it only through [`evaluate`], [`normal_stiffness`] and [`normal_spring_force`]
+//! (static dispatch, as bonds through `bond::LawKind` and `bond::respond`). Another law is
+//! a new module implementing [`ContactLaw`], one variant of [`LawKind`] and its arm in
+//! `with_law!` below.
 
 pub mod hertz_mindlin;
 
@@ -143,4 +147,43 @@ pub trait ContactLaw {
     /// Normal spring force (N) at overlap `overlap` and equivalent radius `radius`: with the
     /// stiffness it gives a clump's force–overlap exponent (`Clump::contact_exponent`).
     fn normal_spring_force(&self, p: &PairProps, radius: f64, overlap: f64) -> f64;
+}
+
+/// Contact law of a world (static dispatch over the laws, as `bond::LawKind` for bonds).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum LawKind {
+    /// Hertz–Mindlin no-slip with EDEM type A rolling friction ([`hertz_mindlin`]).
+    #[default]
+    HertzMindlin,
+}
+
+/// `$call` with `$law` bound to the law of `$kind`: the one list of contact laws, read by
+/// every dispatch function below (a new law adds its arm here).
+macro_rules! with_law {
+    ($kind:expr, $law:ident => $call:expr) => {
+        match $kind {
+            LawKind::HertzMindlin => {
+                let $law = hertz_mindlin::HertzMindlin;
+                $call
+            }
+        }
+    };
+}
+
+/// [`ContactLaw::evaluate`] of the law `kind`.
+#[inline]
+pub fn evaluate(kind: LawKind, p: &PairProps, c: &ContactInput, tangential: &mut Vec3) -> ContactOutput {
+    with_law!(kind, law => law.evaluate(p, c, tangential))
+}
+
+/// [`ContactLaw::normal_stiffness`] of the law `kind`.
+#[inline]
+pub fn normal_stiffness(kind: LawKind, p: &PairProps, radius: f64, overlap: f64) -> f64 {
+    with_law!(kind, law => law.normal_stiffness(p, radius, overlap))
+}
+
+/// [`ContactLaw::normal_spring_force`] of the law `kind`.
+#[inline]
+pub fn normal_spring_force(kind: LawKind, p: &PairProps, radius: f64, overlap: f64) -> f64 {
+    with_law!(kind, law => law.normal_spring_force(p, radius, overlap))
 }

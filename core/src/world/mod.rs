@@ -10,7 +10,7 @@
 //!
 //! 1. **detect** — rebuild the Verlet lists if something moved more than the skin allows;
 //! 2. **bond forces** — co-rotational deformation → bond law → end loads, stresses, E.45–E.46 damping;
-//! 3. **contact forces** — Hertz–Mindlin between particles, then against geometry;
+//! 3. **contact forces** — the contact law (Hertz–Mindlin) between particles, then against geometry;
 //! 4. **integrate** — clumps gather member forces; particles, clumps and geometry advance;
 //! 5. **update bonds** — bonds whose stress reached their strength break, for good;
 //! 6. **diagnostics** — energies, counts.
@@ -27,7 +27,7 @@ use heapless::Vec as HVec;
 use crate::body::{Clump, Particle};
 use crate::bond::{self, Bond, BondClass, BondStiffness, FailureMode, MAX_BOND_CLASSES};
 use crate::buffers::WorldBuffers;
-use crate::contact::{ClumpRestitution, MeshContacts, Pair, WallPair};
+use crate::contact::{ClumpRestitution, LawKind as ContactLawKind, MeshContacts, Pair, WallPair};
 use crate::detect::CellGrid;
 use crate::diagnostics::Diagnostics;
 use crate::error::{check_finite, Error, Result, Store, TimeStepCriterion};
@@ -59,6 +59,8 @@ pub struct WorldConfig {
     pub clump_restitution: ClumpRestitution,
     /// How a sphere's contacts with the triangles of one body count (merged by default).
     pub mesh_contacts: MeshContacts,
+    /// Contact law of every non-bonded contact (Hertz–Mindlin by default).
+    pub contact_law: ContactLawKind,
 }
 
 impl Default for WorldConfig {
@@ -73,6 +75,7 @@ impl Default for WorldConfig {
             check_time_step: true,
             clump_restitution: ClumpRestitution::Spheres,
             mesh_contacts: MeshContacts::Merged,
+            contact_law: ContactLawKind::HertzMindlin,
         }
     }
 }

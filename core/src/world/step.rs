@@ -2,8 +2,7 @@
 
 use crate::body::{Clump, Motion, Particle};
 use crate::bond::{self, breakage, kinematics, BondStatus, FailureMode, MAX_BOND_CLASSES};
-use crate::contact::hertz_mindlin::HertzMindlin;
-use crate::contact::{ClumpRestitution, ContactInput, ContactLaw, MeshContacts, WallPair};
+use crate::contact::{self, ClumpRestitution, ContactInput, MeshContacts, WallPair};
 use crate::detect;
 use crate::diagnostics::Diagnostics;
 use crate::error::{Error, Result};
@@ -248,9 +247,10 @@ impl<S: Storage> World<S> {
             c.contact_spring_force = 0.0;
             c.contact_depth = 0.0;
         }
+        let law = self.config.contact_law;
         let add = |c: &mut Clump, props: &PairProps, radius: f64, overlap: f64| {
-            c.contact_stiffness += HertzMindlin.normal_stiffness(props, radius, overlap);
-            c.contact_spring_force += HertzMindlin.normal_spring_force(props, radius, overlap);
+            c.contact_stiffness += contact::normal_stiffness(law, props, radius, overlap);
+            c.contact_spring_force += contact::normal_spring_force(law, props, radius, overlap);
             c.contact_depth = c.contact_depth.max(overlap);
         };
         let ps = self.particles.as_slice();
@@ -286,11 +286,12 @@ impl<S: Storage> World<S> {
         }
     }
 
-    /// Stage 3a: particle–particle contacts (Hertz–Mindlin).
+    /// Stage 3a: particle–particle contacts (the world's contact law).
     fn contact_forces(&mut self, d: &mut Diagnostics) {
         let dt = self.config.dt;
         let s = self.config.density_scale;
         let mode = self.config.clump_restitution;
+        let law = self.config.contact_law;
         let ps = self.particles.as_mut_slice();
         let cs = self.clumps.as_slice();
         let mut energy = 0.0;
@@ -318,7 +319,7 @@ impl<S: Storage> World<S> {
             let props = &self.props[a.material as usize][b.material as usize];
             let radius = a.radius * b.radius / reach;
             // Only a clump member's mass depends on it (`inertial`).
-            let k_n = if a.motion == Motion::ClumpMember || b.motion == Motion::ClumpMember { HertzMindlin.normal_stiffness(props, radius, overlap) } else { 0.0 };
+            let k_n = if a.motion == Motion::ClumpMember || b.motion == Motion::ClumpMember { contact::normal_stiffness(law, props, radius, overlap) } else { 0.0 };
             let (ma, ia) = inertial(a, cs, s, k_n);
             let (mb, ib) = inertial(b, cs, s, k_n);
             if !ma.is_finite() && !mb.is_finite() {
@@ -341,7 +342,7 @@ impl<S: Storage> World<S> {
                 dt,
                 body_exponent: body_exponent(a, cs, mode).or_else(|| body_exponent(b, cs, mode)),
             };
-            let out = HertzMindlin.evaluate(props, &input, &mut pair.tangential);
+            let out = contact::evaluate(law, props, &input, &mut pair.tangential);
             pair.touching = true;
             touching += 1;
             energy += out.elastic_energy;
@@ -365,6 +366,7 @@ impl<S: Storage> World<S> {
         let dt = self.config.dt;
         let s = self.config.density_scale;
         let mode = self.config.clump_restitution;
+        let law = self.config.contact_law;
         let ps = self.particles.as_mut_slice();
         let cs = self.clumps.as_slice();
         let bodies = self.bodies.as_mut_slice();
@@ -392,7 +394,7 @@ impl<S: Storage> World<S> {
             let xc = prox.point;
             let va = a.velocity + a.angular_velocity.cross(&(xc - a.position));
             let props = &self.props[a.material as usize][body.material as usize];
-            let k_n = if a.motion == Motion::ClumpMember { HertzMindlin.normal_stiffness(props, a.radius, overlap) } else { 0.0 };
+            let k_n = if a.motion == Motion::ClumpMember { contact::normal_stiffness(law, props, a.radius, overlap) } else { 0.0 };
             let (m, inertia) = inertial(a, cs, s, k_n);
             if !m.is_finite() {
                 // A member of a held clump against geometry: nothing responds.
@@ -413,7 +415,7 @@ impl<S: Storage> World<S> {
                 dt,
                 body_exponent: body_exponent(a, cs, mode),
             };
-            let out = HertzMindlin.evaluate(props, &input, &mut w.tangential);
+            let out = contact::evaluate(law, props, &input, &mut w.tangential);
             w.touching = true;
             touching += 1;
             energy += out.elastic_energy;
