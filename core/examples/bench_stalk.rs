@@ -132,7 +132,7 @@ fn main() {
         shapes: 0,
     };
     let mem = cap.bytes();
-    let config = WorldConfig { dt: DT, gravity: Vec3::new(0.0, 0.0, -9.81), skin: SKIN, ..Default::default() };
+    let config = WorldConfig { gravity: Vec3::new(0.0, 0.0, -9.81), skin: SKIN, ..Default::default() };
     let mut w = World::new(WorldBuffers::with_capacity(&cap), config).expect("world");
     let mat = w.add_material(Material { youngs_modulus: E_P, poisson_ratio: NU_P, density: RHO }).unwrap();
     w.set_interaction(mat, mat, Interaction { restitution: 1.0, static_friction: MU, rolling_friction: 0.0, modulus_scale: 1.0 }).unwrap();
@@ -147,10 +147,10 @@ fn main() {
     let setup_s = t_setup.elapsed().as_secs_f64();
 
     // ---- warm-up (untimed), then the timed loop ----
-    w.step_n(warmup).expect("warm-up");
+    w.step_n(warmup, DT).expect("warm-up");
     let rebuilds_before = w.diagnostics().rebuilds[0];
     let t0 = Instant::now();
-    w.step_n(steps).expect("timed steps");
+    w.step_n(steps, DT).expect("timed steps");
     let loop_s = t0.elapsed().as_secs_f64();
 
     // ---- results ----

@@ -7,7 +7,8 @@
 //! capacities) must be the same as the world it was taken from — counts are checked.
 //! Layout: magic, version, counts, payload, FNV-1a checksum; all little-endian. A bond's
 //! history is its `MAX_HISTORY` words (a change of `MAX_HISTORY` changes the layout: bump
-//! `VERSION`).
+//! `VERSION`). Version 3 dropped the time step the world used to keep (the step takes it
+//! per call now): 8 bytes shorter than version 2, otherwise the same bytes.
 
 use crate::body::{Clump, Motion, Particle};
 use crate::bond::{Bond, BondHistory, BondStatus, BondStiffness, FailureMode, LocalLoad};
@@ -18,7 +19,7 @@ use crate::geometry::GeometryBody;
 use crate::math::{Quat, Quaternion, Vec3};
 
 const MAGIC: u64 = 0x4d41_495a_4544_454d; // "MAIZEDEM"
-const VERSION: u32 = 2;
+const VERSION: u32 = 3;
 
 /// Error for a snapshot that does not fit, or does not belong to this world.
 #[inline]

@@ -8,16 +8,15 @@ const R: f64 = 1e-3; // sphere radius (m)
 const E: f64 = 1e9; // bond Young's modulus (Pa)
 const NU: f64 = 0.3;
 
-fn beam_world(n: usize, lambda: f64, iota: f64) -> OwnedWorld {
-    let cfg = WorldConfig { dt: 2e-7, ..Default::default() };
-    let mut w = world(n, n, cfg);
+/// A cantilever chain and the step it runs at (half the stability limit).
+fn beam_world(n: usize, lambda: f64, iota: f64) -> (OwnedWorld, f64) {
+    let mut w = world(n, n, WorldConfig::default());
     let m = w.add_material(material(1e8, 0.3, 1000.0)).unwrap();
     let class = BondClass { radius_multiplier: lambda, damping: iota, ..BondClass::elastic(E, NU) };
     let c = w.add_bond_class(class).unwrap();
     chain(&mut w, n, R, m, c);
-    let limit = w.stability_limit().limit().0;
-    w.set_dt(0.5 * limit).unwrap();
-    w
+    let dt = timestep::safe_dt(&w.stability_limit(), 0.5);
+    (w, dt)
 }
 
 /// Timoshenko tip deflection of a cantilever (m): P L³/3EI + P L/κGA, κ = 0.9.
@@ -29,10 +28,10 @@ fn timoshenko(p: f64, l: f64, rb: f64) -> (f64, f64) {
 }
 
 fn tip_deflection(n: usize, lambda: f64, p: f64) -> f64 {
-    let mut w = beam_world(n, lambda, 0.5);
+    let (mut w, dt) = beam_world(n, lambda, 0.5);
     let tip = (n - 1) as u32;
     w.set_external_load(tip, Vec3::new(0.0, -p, 0.0), Vec3::zeros()).unwrap();
-    settle(&mut w, 1e-22, 400_000);
+    settle(&mut w, dt, 1e-22, 400_000);
     -w.particles()[tip as usize].position.y
 }
 

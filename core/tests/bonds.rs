@@ -11,14 +11,14 @@ const R: f64 = 1e-3;
 const E: f64 = 1e9;
 const NU: f64 = 0.3;
 
-fn bar(n: usize, class: BondClass) -> OwnedWorld {
+/// A bar of `n` bonded spheres and the step it runs at (half the stability limit).
+fn bar(n: usize, class: BondClass) -> (OwnedWorld, f64) {
     let mut w = world(n, n, WorldConfig::default());
     let m = w.add_material(material(1e8, 0.3, 1000.0)).unwrap();
     let c = w.add_bond_class(class).unwrap();
     chain(&mut w, n, R, m, c);
-    let limit = w.stability_limit().limit().0;
-    w.set_dt(0.5 * limit).unwrap();
-    w
+    let dt = timestep::safe_dt(&w.stability_limit(), 0.5);
+    (w, dt)
 }
 
 #[test]
@@ -31,18 +31,18 @@ fn b_axial_bar_and_torsion() {
     let class = BondClass { damping: 0.5, ..BondClass::elastic(E, NU) };
 
     let p = 1.0;
-    let mut w = bar(n, class);
+    let (mut w, dt) = bar(n, class);
     w.set_external_load((n - 1) as u32, Vec3::new(p, 0.0, 0.0), Vec3::zeros()).unwrap();
-    settle(&mut w, 1e-24, 400_000);
+    settle(&mut w, dt, 1e-24, 400_000);
     let sim = w.particles()[n - 1].position.x - l;
     let exact = p * l / (E * a);
     println!("axial: sim {sim:e} m, PL/EA {exact:e} m, rel {:.2e}", rel(sim, exact));
     assert!(rel(sim, exact) < 0.01);
 
     let t = 1e-4;
-    let mut w = bar(n, class);
+    let (mut w, dt) = bar(n, class);
     w.set_external_load((n - 1) as u32, Vec3::zeros(), Vec3::new(t, 0.0, 0.0)).unwrap();
-    settle(&mut w, 1e-26, 400_000);
+    settle(&mut w, dt, 1e-26, 400_000);
     let sim = rotation_vector(&w.particles()[n - 1].orientation).x;
     let exact = t * l / (g * j);
     println!("torsion: sim {sim:e} rad, TL/GJ {exact:e} rad, rel {:.2e}", rel(sim, exact));
@@ -61,15 +61,15 @@ fn c_tensile_bar_breaks_at_strength_times_area() {
     w.add_sphere(SphereDesc::new(Vec3::new(2.0 * R, 0.0, 0.0), R, m).motion(Motion::Prescribed).velocity(Vec3::new(speed, 0.0, 0.0)))
         .unwrap();
     w.add_bonds(&[(0, 1, c)]).unwrap();
-    w.set_dt(1e-7).unwrap();
+    let dt = 1e-7;
     let k1 = w.bonds()[0].stiffness.k1;
     let expected = s_t * PI * R * R;
     // Force rises by k1·v·dt per step: resolution of the break force.
-    let resolution = k1 * speed * 1e-7 / expected;
+    let resolution = k1 * speed * dt / expected;
     assert!(resolution < 1e-3);
     let mut last = 0.0;
     for _ in 0..2_000_000 {
-        w.step().unwrap();
+        w.step(dt).unwrap();
         let b = &w.bonds()[0];
         if !b.is_intact() {
             assert_eq!(b.status, BondStatus::Broken(FailureMode::Tension));
@@ -127,7 +127,6 @@ fn rigid_turn(w: &mut OwnedWorld, axis: Vec3, rate: f64, mut check: impl FnMut(&
     let reference: Vec<(Vec3, Quat)> = w.particles().iter().map(|p| (p.position, p.orientation)).collect();
     let steps = 2000;
     let dt = 2.0 * PI / rate / steps as f64;
-    w.set_dt(dt).unwrap();
     let omega = axis * rate;
     for k in 1..=steps {
         let rot = quat_from_rotation_vector(&(omega * (k as f64 * dt)));
@@ -135,7 +134,7 @@ fn rigid_turn(w: &mut OwnedWorld, axis: Vec3, rate: f64, mut check: impl FnMut(&
             let x = rot * x0;
             w.set_particle_kinematics(i as u32, x, rot * q0, omega.cross(&x), omega).unwrap();
         }
-        w.step().unwrap();
+        w.step(dt).unwrap();
         check(w, &rot);
     }
 }
@@ -172,9 +171,9 @@ fn d_loaded_beam_keeps_its_local_loads_when_turned() {
     let n = 6;
     for axis in [Vec3::x(), Vec3::y(), Vec3::z()] {
         for rate in [1.0, 100.0] {
-            let mut w = bar(n, BondClass { damping: 0.5, ..BondClass::elastic(E, NU) });
+            let (mut w, dt) = bar(n, BondClass { damping: 0.5, ..BondClass::elastic(E, NU) });
             w.set_external_load((n - 1) as u32, Vec3::new(0.3, -1.0, 0.5), Vec3::new(1e-4, 0.0, 0.0)).unwrap();
-            settle(&mut w, 1e-24, 400_000);
+            settle(&mut w, dt, 1e-24, 400_000);
             for i in 0..n as u32 {
                 w.set_motion(i, Motion::Prescribed).unwrap();
                 w.set_external_load(i, Vec3::zeros(), Vec3::zeros()).unwrap();
@@ -202,7 +201,7 @@ fn j_plastic_bond_follows_elastic_hardening_and_unloading_slopes() {
     let h = 0.1 * E; // plastic hardening modulus
     let plastic = PlasticParams { yield_stress: sigma_y, hardening_modulus: h, axial: true, bending: true };
     let class = BondClass { law: LawKind::Plastic(plastic), ..BondClass::elastic(E, NU) };
-    let mut w = world(2, 1, WorldConfig { check_time_step: false, dt: 1e-6, ..Default::default() });
+    let mut w = world(2, 1, WorldConfig { check_time_step: false, ..Default::default() });
     let m = w.add_material(material(1e8, 0.3, 1000.0)).unwrap();
     let c = w.add_bond_class(class).unwrap();
     let pa = Vec3::zeros();
@@ -221,7 +220,7 @@ fn j_plastic_bond_follows_elastic_hardening_and_unloading_slopes() {
         let qb = quat_from_rotation_vector(&Vec3::new(0.0, 0.5 * phi, 0.0));
         w.set_particle_kinematics(0, pa, qa, Vec3::zeros(), Vec3::zeros()).unwrap();
         w.set_particle_kinematics(1, pb, qb, Vec3::zeros(), Vec3::zeros()).unwrap();
-        w.step().unwrap();
+        w.step(1e-6).unwrap();
         w.bonds()[0].load.moment_b.y
     };
     let phi_max = 4.0 * phi_y;

@@ -34,11 +34,13 @@ unsafe impl GlobalAlloc for Counting {
 static GLOBAL: Counting = Counting;
 
 const R: f64 = 1e-3;
+/// Time step of the column (s).
+const DT: f64 = 2e-7;
 
 /// A bonded, breakable column of spheres falling onto a plane and a cylinder.
 fn column(cap_contacts: usize) -> OwnedWorld {
     let cap = Capacity { particles: 64, clumps: 1, bonds: 256, contacts: cap_contacts, geometry_contacts: 256, geometry_bodies: 2, shapes: 4 };
-    let mut w = World::new(WorldBuffers::with_capacity(&cap), WorldConfig { dt: 2e-7, ..Default::default() }).unwrap();
+    let mut w = World::new(WorldBuffers::with_capacity(&cap), WorldConfig::default()).unwrap();
     let m = w.add_material(material(1e8, 0.3, 1000.0)).unwrap();
     let steel = w.add_material(material(2e11, 0.3, 7850.0)).unwrap();
     w.set_interaction(m, steel, Interaction { restitution: 0.5, static_friction: 0.5, rolling_friction: 0.01, modulus_scale: 1.0 }).unwrap();
@@ -65,13 +67,13 @@ fn column(cap_contacts: usize) -> OwnedWorld {
 #[test]
 fn no_allocation_while_stepping() {
     let mut w = column(2048);
-    w.step().unwrap();
+    w.step(DT).unwrap();
     let rebuilds_before = w.diagnostics().rebuilds;
     ON.with(|o| o.set(true));
     let mut result = Ok(());
     let mut wall_contacts = 0;
     for _ in 0..1000 {
-        result = result.and(w.step());
+        result = result.and(w.step(DT));
         wall_contacts = wall_contacts.max(w.diagnostics().geometry_contacts);
     }
     // Snapshots into a caller buffer do not allocate either.
@@ -96,7 +98,7 @@ fn no_allocation_while_stepping() {
 fn contact_overflow_is_reported_and_nothing_changes() {
     let mut w = column(4);
     let before = w.state_hash();
-    match w.step() {
+    match w.step(DT) {
         Err(Error::CapacityExceeded { store: Store::Contacts, capacity: 4, needed }) => {
             println!("contacts needed {needed}, capacity 4");
             assert!(needed > 4);
@@ -106,7 +108,7 @@ fn contact_overflow_is_reported_and_nothing_changes() {
     assert_eq!(w.state_hash(), before, "a refused step must not change the state");
     assert_eq!(w.time(), 0.0);
     // It keeps refusing (does not silently drop contacts).
-    assert!(w.step().is_err());
+    assert!(w.step(DT).is_err());
 }
 
 #[test]
@@ -125,7 +127,10 @@ fn inserting_past_capacity_is_a_typed_error() {
     assert!(matches!(w.add_bonds(&[(0, 1, c)]), Err(Error::CapacityExceeded { store: Store::Bonds, .. })));
     // Bad input: NaN, bad index, duplicate bond.
     assert!(matches!(w.add_sphere(SphereDesc::new(Vec3::new(f64::NAN, 0.0, 0.0), R, m)), Err(Error::InvalidParameter { .. })));
-    assert!(matches!(w.set_dt(-1.0), Err(Error::InvalidParameter { name: "dt", .. })));
+    for bad in [-1.0, 0.0, f64::NAN, f64::INFINITY] {
+        assert!(matches!(w.step(bad), Err(Error::InvalidParameter { name: "dt", .. })), "dt {bad}");
+    }
+    assert_eq!(w.time(), 0.0);
     assert!(matches!(w.set_external_load(9, Vec3::zeros(), Vec3::zeros()), Err(Error::InvalidIndex { store: Store::Particles, index: 9 })));
 }
 
@@ -149,10 +154,8 @@ fn unstable_time_step_is_refused() {
     let lim = w.stability_limit();
     let (limit, _) = lim.limit();
     println!("limits: Rayleigh {:e} s, bond {:e} s", lim.rayleigh, lim.bond);
-    w.set_dt(1.5 * limit).unwrap();
     let before = w.state_hash();
-    assert!(matches!(w.step(), Err(Error::UnstableTimeStep { .. })));
+    assert!(matches!(w.step(1.5 * limit), Err(Error::UnstableTimeStep { .. })));
     assert_eq!(w.state_hash(), before);
-    w.set_dt(0.5 * limit).unwrap();
-    w.step().unwrap();
+    w.step(0.5 * limit).unwrap();
 }

@@ -83,16 +83,15 @@ fn interaction(e: f64, mu: f64, mu_r: f64) -> Interaction {
     Interaction { restitution: e, static_friction: mu, rolling_friction: mu_r, modulus_scale: 1.0 }
 }
 
-/// Step until a contact has begun and ended; `probe` gives (in contact per the diagnostics,
-/// |F| on the first body, |F| on the other, overlap from the current positions).
-fn run_impact(w: &mut OwnedWorld, v: f64, probe: impl Fn(&OwnedWorld) -> (bool, f64, f64, f64), sep_speed: impl Fn(&OwnedWorld) -> f64) -> Impact {
-    let dt = w.config().dt;
+/// Step by `dt` until a contact has begun and ended; `probe` gives (in contact per the
+/// diagnostics, |F| on the first body, |F| on the other, overlap from the current positions).
+fn run_impact(w: &mut OwnedWorld, dt: f64, v: f64, probe: impl Fn(&OwnedWorld) -> (bool, f64, f64, f64), sep_speed: impl Fn(&OwnedWorld) -> f64) -> Impact {
     let (mut started, mut n_touch, mut n_force) = (false, 0u64, 0u64);
     let (mut f_max, mut r_max, mut d_max) = (0.0f64, 0.0f64, 0.0f64);
     let (mut t_prev, mut ov_prev) = (w.time(), probe(w).3);
     let (mut t_in, mut t_out) = (f64::NAN, f64::NAN);
     for _ in 0..10_000_000u64 {
-        w.step().unwrap();
+        w.step(dt).unwrap();
         let (touch, f, fr, overlap) = probe(w);
         let t = w.time();
         if ov_prev <= 0.0 && overlap > 0.0 && t_in.is_nan() {
@@ -134,7 +133,7 @@ fn plane_impact(v: f64, e: f64, dt: f64) -> Impact {
 
 /// [`plane_impact`] with the pair's contact moduli times `modulus_scale`.
 fn plane_impact_scaled(v: f64, e: f64, dt: f64, modulus_scale: f64) -> Impact {
-    let mut w = world(1, 0, WorldConfig { dt, ..Default::default() });
+    let mut w = world(1, 0, WorldConfig::default());
     let g = w.add_material(grain()).unwrap();
     let s = w.add_material(steel()).unwrap();
     w.set_interaction(g, s, Interaction { modulus_scale, ..interaction(e, 0.5, 0.0) }).unwrap();
@@ -145,6 +144,7 @@ fn plane_impact_scaled(v: f64, e: f64, dt: f64, modulus_scale: f64) -> Impact {
     assert!(dt < w.stability_limit().rayleigh);
     run_impact(
         &mut w,
+        dt,
         v,
         |w| {
             let p = &w.particles()[0];
@@ -156,7 +156,7 @@ fn plane_impact_scaled(v: f64, e: f64, dt: f64, modulus_scale: f64) -> Impact {
 
 /// Two free spheres approaching head-on along x at `v` (each at v/2); no gravity.
 fn pair_impact(v: f64, e: f64, dt: f64) -> Impact {
-    let mut w = world(2, 0, WorldConfig { dt, ..Default::default() });
+    let mut w = world(2, 0, WorldConfig::default());
     let g = w.add_material(grain()).unwrap();
     w.set_interaction(g, g, interaction(e, 0.5, 0.0)).unwrap();
     let gap = 1e-5;
@@ -166,6 +166,7 @@ fn pair_impact(v: f64, e: f64, dt: f64) -> Impact {
     assert!(dt < w.stability_limit().rayleigh);
     run_impact(
         &mut w,
+        dt,
         v,
         |w| {
             let p = w.particles();
@@ -329,7 +330,7 @@ fn e2_restitution_matches_input_and_is_speed_independent() {
 /// member touches at once. Returns (COR, the single sphere's COR at the same e).
 fn flat_clump_impact(n: usize, e: f64, v: f64) -> (f64, f64) {
     let dt = plane_hertz().t_c(v) / 2000.0;
-    let mut w = world(n, 0, WorldConfig { dt, ..Default::default() });
+    let mut w = world(n, 0, WorldConfig::default());
     let g = w.add_material(grain()).unwrap();
     let s = w.add_material(steel()).unwrap();
     w.set_interaction(g, s, interaction(e, 0.5, 0.0)).unwrap();
@@ -340,7 +341,7 @@ fn flat_clump_impact(n: usize, e: f64, v: f64) -> (f64, f64) {
     w.set_clump_velocity(0, Vec3::new(0.0, 0.0, -v), Vec3::zeros()).unwrap();
     let mut started = false;
     for _ in 0..10_000_000u64 {
-        w.step().unwrap();
+        w.step(dt).unwrap();
         let touching = w.diagnostics().geometry_contacts > 0;
         if touching {
             started = true;
@@ -372,7 +373,7 @@ fn e3_flat_clump_rebounds_with_e_whatever_its_member_count() {
 /// falling at `v`. Returns (COR, the largest local exponent of its contacts).
 fn staggered_clump_impact(e: f64, v: f64, mode: ClumpRestitution) -> (f64, f64) {
     let dt = plane_hertz().t_c(v) / 4000.0;
-    let mut w = world(5, 0, WorldConfig { dt, clump_restitution: mode, ..Default::default() });
+    let mut w = world(5, 0, WorldConfig { clump_restitution: mode, ..Default::default() });
     let g = w.add_material(grain()).unwrap();
     let s = w.add_material(steel()).unwrap();
     w.set_interaction(g, s, interaction(e, 0.5, 0.0)).unwrap();
@@ -388,7 +389,7 @@ fn staggered_clump_impact(e: f64, v: f64, mode: ClumpRestitution) -> (f64, f64) 
     w.set_clump_velocity(0, Vec3::new(0.0, 0.0, -v), Vec3::zeros()).unwrap();
     let (mut started, mut q_max) = (false, 0.0f64);
     for _ in 0..10_000_000u64 {
-        w.step().unwrap();
+        w.step(dt).unwrap();
         if w.diagnostics().geometry_contacts > 0 {
             started = true;
             q_max = q_max.max(w.clumps()[0].contact_exponent().unwrap_or(0.0));
@@ -428,7 +429,8 @@ fn e4_staggered_clump_rebounds_with_e_as_one_body() {
 fn e2_damped_impact_energy_balance() {
     let h = plane_hertz();
     let v = 1.0;
-    let mut w = world(1, 0, WorldConfig { dt: h.t_c(v) / 2000.0, ..Default::default() });
+    let dt = h.t_c(v) / 2000.0;
+    let mut w = world(1, 0, WorldConfig::default());
     let g = w.add_material(grain()).unwrap();
     let s = w.add_material(steel()).unwrap();
     w.set_interaction(g, s, interaction(0.5, 0.5, 0.0)).unwrap();
@@ -438,7 +440,7 @@ fn e2_damped_impact_energy_balance() {
     let e0 = 0.5 * sphere_mass(R) * v * v;
     let mut worst = 0.0f64;
     for _ in 0..4000 {
-        w.step().unwrap();
+        w.step(dt).unwrap();
         let d = w.diagnostics();
         worst = worst.max(rel(d.mechanical_energy() + d.dissipated_energy, e0));
     }
@@ -477,7 +479,7 @@ struct Incline {
 /// A rigid 3-sphere tripod (μ_r = 0, e = 0.5) at its static Hertz overlap on a steel plane
 /// z = 0, settled 50 ms under vertical gravity.
 fn tripod_world(mu: f64, dt: f64) -> OwnedWorld {
-    let mut w = world(3, 0, WorldConfig { dt, ..Default::default() });
+    let mut w = world(3, 0, WorldConfig::default());
     let g = w.add_material(grain()).unwrap();
     let s = w.add_material(steel()).unwrap();
     w.set_interaction(g, s, interaction(0.5, mu, 0.0)).unwrap();
@@ -497,7 +499,7 @@ fn tripod_world(mu: f64, dt: f64) -> OwnedWorld {
     assert!(rel(w.clumps()[0].mass, m) < 1e-12);
     w.set_gravity(tilted(0.0)).unwrap();
     assert!(dt < 0.5 * w.stability_limit().rayleigh);
-    w.step_n((0.05 / dt) as u64).unwrap();
+    w.step_n((0.05 / dt) as u64, dt).unwrap();
     w
 }
 
@@ -511,14 +513,14 @@ fn incline(theta: f64, mu: f64, ramp: f64, hold: f64, measure: f64) -> Incline {
     for k in 0..n_ramp {
         let f = 0.5 * (1.0 - (std::f64::consts::PI * k as f64 / n_ramp as f64).cos());
         w.set_gravity(tilted(theta * f)).unwrap();
-        w.step().unwrap();
+        w.step(dt).unwrap();
     }
     w.set_gravity(tilted(theta)).unwrap();
     let n_hold = (hold / dt).round() as u64;
     let n_measure = (measure / dt).round() as u64;
-    w.step_n(n_hold - n_measure).unwrap();
+    w.step_n(n_hold - n_measure, dt).unwrap();
     let v1 = w.clumps()[0].velocity.x;
-    w.step_n(n_measure).unwrap();
+    w.step_n(n_measure, dt).unwrap();
     let c = &w.clumps()[0];
     Incline { displacement: c.position.x - x0.x, speed: c.velocity.norm(), acceleration: (c.velocity.x - v1) / measure }
 }
@@ -564,14 +566,14 @@ fn onset_angle(mu: f64, from: f64, rate: f64, threshold: f64) -> f64 {
     for k in 0..n_ramp {
         let f = 0.5 * (1.0 - (std::f64::consts::PI * k as f64 / n_ramp as f64).cos());
         w.set_gravity(tilted(from * f)).unwrap();
-        w.step().unwrap();
+        w.step(dt).unwrap();
     }
     let x0 = w.clumps()[0].position.x;
     let mut theta = from;
     while theta < std::f64::consts::FRAC_PI_4 {
         theta += rate * dt;
         w.set_gravity(tilted(theta)).unwrap();
-        w.step().unwrap();
+        w.step(dt).unwrap();
         if w.clumps()[0].position.x - x0 > threshold {
             return theta;
         }
@@ -604,7 +606,7 @@ fn f1_slowly_tilted_tripod_starts_sliding_at_atan_mu() {
 fn f2_rolling_friction_decelerates_at_five_sevenths_mu_r_g() {
     let mu_r = 0.05;
     let dt = 1e-5;
-    let mut w = world(1, 0, WorldConfig { dt, gravity: Vec3::new(0.0, 0.0, -G), ..Default::default() });
+    let mut w = world(1, 0, WorldConfig { gravity: Vec3::new(0.0, 0.0, -G), ..Default::default() });
     let g = w.add_material(grain()).unwrap();
     let s = w.add_material(steel()).unwrap();
     w.set_interaction(g, s, interaction(0.5, 0.9, mu_r)).unwrap();
@@ -620,9 +622,9 @@ fn f2_rolling_friction_decelerates_at_five_sevenths_mu_r_g() {
     )
     .unwrap();
     assert!(dt < 0.5 * w.stability_limit().rayleigh);
-    w.step_n(2_000).unwrap(); // 20 ms: normal transients die out
+    w.step_n(2_000, dt).unwrap(); // 20 ms: normal transients die out
     let (t1, v1) = (w.time(), w.particles()[0].velocity.x);
-    w.step_n(30_000).unwrap(); // 0.3 s
+    w.step_n(30_000, dt).unwrap(); // 0.3 s
     let p = w.particles()[0];
     let (t2, v2) = (w.time(), p.velocity.x);
     let a = (v1 - v2) / (t2 - t1);
@@ -642,7 +644,8 @@ fn f2_rolling_friction_decelerates_at_five_sevenths_mu_r_g() {
 #[test]
 fn f3_rolling_friction_torque_reaches_the_geometry() {
     let (mu_r, spin) = (0.1, 10.0);
-    let mut w = world(1, 0, WorldConfig { dt: 1e-7, gravity: Vec3::zeros(), ..Default::default() });
+    let dt = 1e-7;
+    let mut w = world(1, 0, WorldConfig { gravity: Vec3::zeros(), ..Default::default() });
     let g = w.add_material(grain()).unwrap();
     let s = w.add_material(steel()).unwrap();
     w.set_interaction(g, s, interaction(0.5, 0.5, mu_r)).unwrap();
@@ -650,7 +653,7 @@ fn f3_rolling_friction_torque_reaches_the_geometry() {
     w.add_shape(body, Shape::Plane { point: Vec3::zeros(), normal: Vec3::z() }).unwrap();
     w.set_body_velocity(body, Vec3::zeros(), Vec3::new(0.0, 0.0, spin)).unwrap();
     w.add_sphere(SphereDesc::new(Vec3::new(0.0, 0.0, R - 1e-6), R, g)).unwrap();
-    w.step().unwrap();
+    w.step(dt).unwrap();
     let (p, b) = (&w.particles()[0], &w.geometry_bodies()[0]);
     let f_n = p.force.z;
     let lever = R - 1e-6;
@@ -664,14 +667,15 @@ fn f3_rolling_friction_torque_reaches_the_geometry() {
 #[test]
 fn a_held_clump_on_a_plane_stays_finite() {
     for motion in [Motion::Fixed, Motion::Prescribed] {
-        let mut w = world(2, 0, WorldConfig { dt: 1e-7, gravity: Vec3::zeros(), ..Default::default() });
+        let dt = 1e-7;
+        let mut w = world(2, 0, WorldConfig { gravity: Vec3::zeros(), ..Default::default() });
         let g = w.add_material(grain()).unwrap();
         let s = w.add_material(steel()).unwrap();
         let body = w.add_geometry_body(GeometryBody::at(Vec3::zeros(), s)).unwrap();
         w.add_shape(body, Shape::Plane { point: Vec3::zeros(), normal: Vec3::z() }).unwrap();
         let centres = [Vec3::new(0.0, 0.0, R - 1e-5), Vec3::new(1.5 * R, 0.0, R - 1e-5)];
         w.add_clump(&centres, &[R, R], g, 0, ClumpMass::Density(RHO), motion).unwrap();
-        w.step_n(10).unwrap();
+        w.step_n(10, dt).unwrap();
         assert!(w.geometry_bodies()[0].force.norm() == 0.0, "{motion:?}: a held clump pushed the plane");
         assert!(w.particles().iter().all(|p| p.position.iter().all(|x| x.is_finite())));
     }
@@ -685,7 +689,8 @@ fn a_held_clump_on_a_plane_stays_finite() {
 fn e5_a_split_flat_face_pushes_like_a_plane() {
     let overlap = 1e-5;
     let force_at = |x: f64, y: f64, mesh: bool| -> (f64, Vec3, u32) {
-        let mut w = world(1, 0, WorldConfig { dt: 1e-8, gravity: Vec3::zeros(), ..Default::default() });
+        let dt = 1e-8;
+        let mut w = world(1, 0, WorldConfig { gravity: Vec3::zeros(), ..Default::default() });
         let g = w.add_material(grain()).unwrap();
         let s = w.add_material(steel()).unwrap();
         let body = w.add_geometry_body(GeometryBody::at(Vec3::zeros(), s)).unwrap();
@@ -698,7 +703,7 @@ fn e5_a_split_flat_face_pushes_like_a_plane() {
             w.add_shape(body, Shape::Plane { point: Vec3::zeros(), normal: Vec3::z() }).unwrap();
         }
         w.add_sphere(SphereDesc::new(Vec3::new(x, y, R - overlap), R, g)).unwrap();
-        w.step().unwrap();
+        w.step(dt).unwrap();
         (w.particles()[0].force.z, w.particles()[0].force, w.diagnostics().geometry_contacts)
     };
     let (plane, _, _) = force_at(0.005, -0.005, false);
@@ -722,7 +727,8 @@ fn e5_a_split_flat_face_pushes_like_a_plane() {
 fn e6_mesh_edges_and_corners_count_once_concave_corners_twice() {
     let overlap = 1e-5;
     let run = |tris: &[[Vec3; 3]], x: Vec3| -> (Vec3, u32) {
-        let mut w = world(1, 0, WorldConfig { dt: 1e-8, gravity: Vec3::zeros(), ..Default::default() });
+        let dt = 1e-8;
+        let mut w = world(1, 0, WorldConfig { gravity: Vec3::zeros(), ..Default::default() });
         let g = w.add_material(grain()).unwrap();
         let s = w.add_material(steel()).unwrap();
         let body = w.add_geometry_body(GeometryBody::at(Vec3::zeros(), s)).unwrap();
@@ -730,7 +736,7 @@ fn e6_mesh_edges_and_corners_count_once_concave_corners_twice() {
             w.add_shape(body, Shape::Triangle { vertices: *t }).unwrap();
         }
         w.add_sphere(SphereDesc::new(x, R, g)).unwrap();
-        w.step().unwrap();
+        w.step(dt).unwrap();
         (w.particles()[0].force, w.diagnostics().geometry_contacts)
     };
     let h = 0.02;

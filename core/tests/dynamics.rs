@@ -37,13 +37,12 @@ fn lattice(n: usize, class: BondClass, seed: u64) -> OwnedWorld {
 /// and the range of the bond energy seen.
 fn energy_drift(factor: f64) -> (f64, f64, f64) {
     let mut w = lattice(3, BondClass::elastic(1e9, 0.3), 1);
-    let limit = w.stability_limit().limit().0;
-    w.set_dt(factor * limit).unwrap();
-    w.step().unwrap();
+    let dt = timestep::safe_dt(&w.stability_limit(), factor);
+    w.step(dt).unwrap();
     let e0 = w.diagnostics().mechanical_energy();
     let (mut worst, mut min_bond, mut max_bond) = (0.0f64, f64::INFINITY, 0.0f64);
     for _ in 0..100_000 {
-        w.step().unwrap();
+        w.step(dt).unwrap();
         let d = w.diagnostics();
         worst = worst.max(rel(d.mechanical_energy(), e0));
         min_bond = min_bond.min(d.bond_energy / e0);
@@ -66,7 +65,8 @@ fn g_undamped_lattice_conserves_energy() {
     assert!(coarse / fine > 3.0 && coarse / fine < 5.0, "second-order error expected");
 }
 
-/// A small but complete scenario: a breakable lattice falling on a plane with gravity.
+/// A small but complete scenario: a breakable lattice falling on a plane with gravity, run
+/// at [`BUSY_DT`].
 fn busy_world(seed: u64) -> OwnedWorld {
     let class = BondClass {
         tensile_strength: 2e5,
@@ -82,16 +82,18 @@ fn busy_world(seed: u64) -> OwnedWorld {
     let floor = w.add_geometry_body(GeometryBody::at(Vec3::new(0.0, 0.0, -1.2 * R), steel)).unwrap();
     w.add_shape(floor, Shape::Plane { point: Vec3::zeros(), normal: Vec3::z() }).unwrap();
     w.set_gravity(Vec3::new(0.0, 0.0, -9.81e3)).unwrap();
-    w.set_dt(2e-7).unwrap();
     w
 }
+
+/// Time step of the busy world (s).
+const BUSY_DT: f64 = 2e-7;
 
 #[test]
 fn h_same_seed_same_bits() {
     let run = |seed| {
         let mut w = busy_world(seed);
         let h0 = w.state_hash();
-        w.step_n(10_000).unwrap();
+        w.step_n(10_000, BUSY_DT).unwrap();
         (h0, w.state_hash(), *w.diagnostics())
     };
     let (h0, a, d) = run(3);
@@ -108,19 +110,19 @@ fn h_same_seed_same_bits() {
 #[test]
 fn snapshot_round_trip_continues_bit_identically() {
     let mut w = busy_world(5);
-    w.step_n(3000).unwrap();
+    w.step_n(3000, BUSY_DT).unwrap();
     let mut snap = vec![0u8; w.state_size()];
     let used = w.save_state(&mut snap).unwrap();
     assert_eq!(used, snap.len());
-    w.step_n(3000).unwrap();
+    w.step_n(3000, BUSY_DT).unwrap();
     let reference = w.state_hash();
     w.load_state(&snap).unwrap();
-    w.step_n(3000).unwrap();
+    w.step_n(3000, BUSY_DT).unwrap();
     assert_eq!(w.state_hash(), reference);
     // A fresh world of the same structure takes the snapshot too.
     let mut w2 = busy_world(5);
     w2.load_state(&snap).unwrap();
-    w2.step_n(3000).unwrap();
+    w2.step_n(3000, BUSY_DT).unwrap();
     assert_eq!(w2.state_hash(), reference);
     // Corrupted or truncated snapshots are refused and leave the world unchanged.
     let before = w2.state_hash();
@@ -134,7 +136,8 @@ fn snapshot_round_trip_continues_bit_identically() {
 
 #[test]
 fn i_free_clump_keeps_angular_momentum_and_precesses() {
-    let mut w = world(4, 1, WorldConfig { dt: 1e-5, ..Default::default() });
+    let dt = 1e-5;
+    let mut w = world(4, 1, WorldConfig::default());
     let m = w.add_material(material(1e8, 0.3, 1000.0)).unwrap();
     // An asymmetric 3-sphere clump (three distinct principal moments).
     let centres = [Vec3::new(0.0, 0.0, 0.0), Vec3::new(3.0 * R, 0.0, 0.0), Vec3::new(0.0, 5.0 * R, 0.0)];
@@ -147,7 +150,7 @@ fn i_free_clump_keeps_angular_momentum_and_precesses() {
     let w0 = w.clumps()[0].angular_velocity;
     let mut worst_e = 0.0f64;
     for _ in 0..10_000 {
-        w.step().unwrap();
+        w.step(dt).unwrap();
         worst_e = worst_e.max(rel(energy(&w.clumps()[0]), e0));
     }
     let cl = w.clumps()[0];
@@ -208,12 +211,12 @@ fn bonded_clump(n: usize, bonded: &[usize], factor: f64) -> (f64, f64) {
     w.add_bonds(&list).unwrap();
     w.set_clump_velocity(0, Vec3::new(0.0, 0.0, 1e-4), Vec3::zeros()).unwrap();
     let limit = w.stability_limit().bond;
-    w.set_dt(factor * limit).unwrap();
-    w.step().unwrap();
+    let dt = factor * limit;
+    w.step(dt).unwrap();
     let ke0 = w.diagnostics().kinetic_energy;
     let mut worst = 0.0f64;
     for _ in 0..20_000 {
-        if w.step().is_err() {
+        if w.step(dt).is_err() {
             return (limit, f64::INFINITY);
         }
         worst = worst.max(w.diagnostics().kinetic_energy);

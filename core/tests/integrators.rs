@@ -18,10 +18,10 @@ fn free_fall_matches_the_discrete_solution_of_each_scheme() {
         (Integrator::ExplicitEuler, -g * dt * dt * (n * (n - 1)) as f64 / 2.0),
         (Integrator::SymplecticEuler, -g * dt * dt * (n * (n + 1)) as f64 / 2.0),
     ] {
-        let mut w = world(1, 1, WorldConfig { dt, integrator: scheme, gravity: Vec3::new(0.0, 0.0, -g), ..Default::default() });
+        let mut w = world(1, 1, WorldConfig { integrator: scheme, gravity: Vec3::new(0.0, 0.0, -g), ..Default::default() });
         let m = w.add_material(material(1e8, 0.3, 1000.0)).unwrap();
         w.add_sphere(SphereDesc::new(Vec3::zeros(), R, m)).unwrap();
-        w.step_n(n).unwrap();
+        w.step_n(n, dt).unwrap();
         let z = w.particles()[0].position.z;
         println!("{scheme:?}: z = {z:e} m, discrete solution {expected:e} m");
         assert!(rel(z, expected) < 1e-10);
@@ -40,14 +40,13 @@ fn density_scaling_slows_dynamics_but_keeps_statics() {
         w.add_sphere(SphereDesc::new(Vec3::new(0.0, 0.0, -2.0 * R), R, m)).unwrap();
         w.add_bonds(&[(0, 1, c)]).unwrap();
         let limit = w.stability_limit().bond;
-        w.set_dt(limit / 40.0).unwrap();
+        let dt = limit / 40.0;
         // Undamped axial oscillation about the static stretch: time the first return to the start.
-        let dt = w.config().dt;
         let mut z_min = 0.0f64;
         let mut t_min = 0.0;
         let mut steps = 0;
         while steps < 200_000 {
-            w.step().unwrap();
+            w.step(dt).unwrap();
             steps += 1;
             let z = w.particles()[1].position.z + 2.0 * R;
             if z < z_min {
@@ -116,10 +115,10 @@ fn borrowed_storage_runs_like_owned() {
         let floor = w.add_geometry_body(GeometryBody::at(Vec3::new(0.0, 0.0, -1.01 * R), m)).unwrap();
         w.add_shape(floor, Shape::Plane { point: Vec3::zeros(), normal: Vec3::z() }).unwrap();
         w.set_gravity(Vec3::new(0.0, 0.0, -9.81e3)).unwrap();
-        w.set_dt(1e-7).unwrap();
+        let dt = 1e-7;
         let mut touched = 0;
         for _ in 0..5000 {
-            w.step().unwrap();
+            w.step(dt).unwrap();
             touched = touched.max(w.diagnostics().geometry_contacts);
         }
         touched
@@ -160,8 +159,7 @@ fn vtk_files_describe_particles_and_bonds() {
     let c = w.add_bond_class(BondClass::elastic(1e9, 0.3)).unwrap();
     chain(&mut w, 3, R, m, c);
     w.set_external_load(2, Vec3::new(0.0, -1e-3, 0.0), Vec3::zeros()).unwrap();
-    w.set_dt(1e-7).unwrap();
-    w.step_n(10).unwrap();
+    w.step_n(10, 1e-7).unwrap();
     let dir = std::env::temp_dir().join(format!("maizedem-vtk-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let stem = dir.join("chain");
@@ -196,11 +194,9 @@ fn explicit_euler_needs_bond_damping() {
     assert!(rel(damped, symplectic * 0.5 / std::f64::consts::PI) < 1e-12);
     assert_eq!(undamped, 0.0);
     let mut w = make(0.5, Integrator::ExplicitEuler);
-    w.set_dt(damped).unwrap();
-    w.step_n(20_000).unwrap();
+    w.step_n(20_000, damped).unwrap();
     let tip = w.particles()[2].position;
     assert!(tip.norm() < 1.0, "diverged: {tip:?}");
     let mut w = make(0.0, Integrator::ExplicitEuler);
-    w.set_dt(1e-9).unwrap();
-    assert!(matches!(w.step(), Err(Error::UnstableTimeStep { .. })));
+    assert!(matches!(w.step(1e-9), Err(Error::UnstableTimeStep { .. })));
 }

@@ -263,7 +263,6 @@ impl Run {
         let f = &s.file;
         let n = &f.numerics;
         let config = WorldConfig {
-            dt: if n.dt > 0.0 { n.dt } else { 1e-7 },
             gravity: v3(n.gravity),
             integrator: integrator(&n.integrator),
             density_scale: n.density_scale,
@@ -390,7 +389,7 @@ impl Run {
         if dt > lim {
             return Err(LabError::Core(CoreError::UnstableTimeStep { dt, limit: lim, criterion }));
         }
-        w.set_dt(dt)?;
+        maizedem_core::timestep::check_dt(dt)?;
 
         // Inputs.
         let mut inputs = Vec::new();
@@ -656,13 +655,12 @@ impl Run {
         }
         let n = n as u64;
         let sub = h / n as f64;
-        self.world.set_dt(sub)?;
         for _ in 0..n {
             if !self.drives.is_empty() {
                 let t = self.world.time();
                 self.apply_drives(t)?;
             }
-            self.world.step()?;
+            self.world.step(sub)?;
             self.update_derived(sub);
         }
         Ok(())
@@ -670,13 +668,12 @@ impl Run {
 
     /// Take `n` sub-steps of the nominal dt. Never allocates.
     pub fn step(&mut self, n: u64) -> Result<()> {
-        self.world.set_dt(self.dt)?;
         for _ in 0..n {
             if !self.drives.is_empty() {
                 let t = self.world.time();
                 self.apply_drives(t)?;
             }
-            self.world.step()?;
+            self.world.step(self.dt)?;
             self.update_derived(self.dt);
         }
         Ok(())

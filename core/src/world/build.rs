@@ -329,13 +329,6 @@ impl<S: Storage> World<S> {
         self.stability = None;
     }
 
-    /// Set the time step (s); checked against the stability limit at the next step.
-    pub fn set_dt(&mut self, dt: f64) -> Result<()> {
-        check_finite("dt", dt, true)?;
-        self.config.dt = dt;
-        Ok(())
-    }
-
     /// Set gravity (m/s²).
     pub fn set_gravity(&mut self, g: Vec3) -> Result<()> {
         if !is_finite(&g) {

@@ -30,7 +30,7 @@ use crate::buffers::WorldBuffers;
 use crate::contact::{ClumpRestitution, LawKind as ContactLawKind, MeshContacts, Pair, WallPair};
 use crate::detect::CellGrid;
 use crate::diagnostics::Diagnostics;
-use crate::error::{check_finite, Error, Result, Store, TimeStepCriterion};
+use crate::error::{Error, Result, Store};
 use crate::geometry::{GeometryBody, ShapeEntry};
 use crate::integrate::Integrator;
 use crate::material::{Interaction, Material, PairProps, MAX_MATERIALS};
@@ -40,8 +40,6 @@ use crate::storage::{Pool, Storage};
 /// Settings of a world.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WorldConfig {
-    /// Time step (s).
-    pub dt: f64,
     /// Gravity (m/s²).
     pub gravity: Vec3,
     /// Integration scheme.
@@ -66,7 +64,6 @@ pub struct WorldConfig {
 impl Default for WorldConfig {
     fn default() -> Self {
         WorldConfig {
-            dt: 1e-7,
             gravity: Vec3::zeros(),
             integrator: Integrator::SymplecticEuler,
             density_scale: 1.0,
@@ -80,26 +77,7 @@ impl Default for WorldConfig {
     }
 }
 
-/// Stability limits of the current world (s).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct StabilityLimit {
-    /// Rayleigh time of the smallest particle (Eq. 2.5), with density scaling.
-    pub rayleigh: f64,
-    /// 2/ω_max of the bonded network (block-Gershgorin bound); with explicit Euler
-    /// times ι_min/π (ι_min the weakest bond damping; 0 without damping: refused).
-    pub bond: f64,
-}
-
-impl StabilityLimit {
-    /// The binding limit and its criterion.
-    pub fn limit(&self) -> (f64, TimeStepCriterion) {
-        if self.rayleigh <= self.bond {
-            (self.rayleigh, TimeStepCriterion::Rayleigh)
-        } else {
-            (self.bond, TimeStepCriterion::BondStiffness)
-        }
-    }
-}
+pub use crate::timestep::StabilityLimit;
 
 type Buf<S, T> = <S as Storage>::Buf<T>;
 
@@ -298,7 +276,6 @@ impl<S: Storage> World<S> {
 }
 
 fn validate_config(c: &WorldConfig) -> Result<()> {
-    check_finite("dt", c.dt, true)?;
     if !is_finite(&c.gravity) {
         return Err(Error::InvalidParameter { name: "gravity", value: f64::NAN });
     }

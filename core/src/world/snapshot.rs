@@ -90,7 +90,6 @@ impl<S: Storage> World<S> {
         state::put_u64(&mut w, self.lists_stale as u64 | (self.walls_stale as u64) << 1);
         state::put_f64(&mut w, self.skin);
         state::put_f64(&mut w, self.r_max);
-        state::put_f64(&mut w, self.config.dt);
         let body_len = w.len();
         let cap = w.capacity();
         if body_len + 8 > cap {
@@ -172,7 +171,7 @@ impl<S: Storage> World<S> {
             for _ in 0..3 {
                 state::get_u64(&mut dry)?;
             }
-            for _ in 0..3 {
+            for _ in 0..2 {
                 state::get_f64(&mut dry)?;
             }
             if dry.position() != body.len() {
@@ -212,7 +211,6 @@ impl<S: Storage> World<S> {
         self.walls_stale = flags & 2 != 0;
         self.skin = state::get_f64(&mut r)?;
         self.r_max = state::get_f64(&mut r)?;
-        self.config.dt = state::get_f64(&mut r)?;
         self.order_valid = false;
         self.stability = None;
         Ok(())

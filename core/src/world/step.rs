@@ -29,58 +29,58 @@ impl<S: Storage> World<S> {
             let m = &self.materials[p.material as usize];
             rayleigh = rayleigh.min(timestep::rayleigh(p.radius, m, s));
         }
-        let mut bond = timestep::bond_stability_limit(
+        let bond = timestep::bond_stability_limit(
             self.particles.as_slice(),
             self.clumps.as_slice(),
             self.bonds.as_slice(),
             s,
             &mut self.particle_scratch,
         );
-        if self.config.integrator == Integrator::ExplicitEuler && bond.is_finite() {
-            // Forward Euler amplifies an undamped oscillation every step by ~1 + (ω dt)²/2;
-            // the non-viscous damping removes ~ι of it per half cycle. Stable while
-            // π ω dt < 2 ι, i.e. dt < (ι/π) · (2/ω): scale the bound by the weakest damping.
+        let bond = if self.config.integrator == Integrator::ExplicitEuler && bond.is_finite() {
             let classes = &self.classes;
             let iota = self.bonds.as_slice().iter().filter(|b| b.is_intact()).fold(f64::INFINITY, |m, b| m.min(classes[b.class as usize].damping));
-            bond *= iota / core::f64::consts::PI;
-        }
+            timestep::explicit_euler_bond_limit(bond, iota)
+        } else {
+            bond
+        };
         let lim = StabilityLimit { rayleigh, bond };
         self.stability = Some(lim);
         lim
     }
 
-    /// Advance one time step through the stages of the pipeline.
-    pub fn step(&mut self) -> Result<()> {
-        let dt = self.config.dt;
-        if self.config.check_time_step {
-            let (limit, criterion) = self.stability_limit().limit();
-            if dt > limit {
-                return Err(Error::UnstableTimeStep { dt, limit, criterion });
-            }
-        }
-        self.sort_bonds();
+    /// Advance one time step of `dt` (s) through the stages of the pipeline. `dt` must be
+    /// finite and > 0 and, unless [`WorldConfig::check_time_step`](super::WorldConfig) is
+    /// off, at most the stability limit ([`timestep::check_stable`]); a step these checks
+    /// refuse leaves the world as it was. A driver advancing by a communication step `h`
+    /// takes [`timestep::substeps`]`(h, dt_max)` steps.
+    pub fn step(&mut self, dt: f64) -> Result<()> {
+        self.check_time_step(dt)?;
         self.detect()?;
         let mut d = self.diagnostics;
         d.broken_this_step = 0;
         self.clear_forces();
         self.bond_forces(&mut d);
-        self.clump_contact_stiffness();
-        self.contact_forces(&mut d);
-        self.geometry_forces(&mut d);
-        self.gather_clump_forces();
-        self.bond_damping(&mut d)?;
-        self.integrate(&mut d);
+        self.contact_forces(dt, &mut d)?;
+        self.integrate(dt, &mut d);
         self.update_bonds(&mut d);
-        d.step += 1;
-        d.time += dt;
-        self.diagnostics = d;
+        self.finish_diagnostics(d, dt);
         Ok(())
     }
 
-    /// Take `n` steps; stops at the first error.
-    pub fn step_n(&mut self, n: u64) -> Result<()> {
+    /// Take `n` steps of `dt` (s); stops at the first error.
+    pub fn step_n(&mut self, n: u64, dt: f64) -> Result<()> {
         for _ in 0..n {
-            self.step()?;
+            self.step(dt)?;
+        }
+        Ok(())
+    }
+
+    /// Before stage 1: refuse a `dt` that is not finite and > 0, or (with
+    /// `check_time_step`) above the stability limit.
+    fn check_time_step(&mut self, dt: f64) -> Result<()> {
+        timestep::check_dt(dt)?;
+        if self.config.check_time_step {
+            timestep::check_stable(dt, &self.stability_limit())?;
         }
         Ok(())
     }
@@ -88,8 +88,10 @@ impl<S: Storage> World<S> {
     // ------------------------------------------------------------------ stages
 
     /// Stage 1: rebuild the Verlet lists when the skin no longer covers the motion since
-    /// the last build.
+    /// the last build (after sorting bonds added since the last step: the lists skip
+    /// bonded pairs).
     fn detect(&mut self) -> Result<()> {
+        self.sort_bonds();
         if self.particles.is_empty() {
             return Ok(());
         }
@@ -162,7 +164,7 @@ impl<S: Storage> World<S> {
         Ok(())
     }
 
-    /// Start the force sums: external loads and weight (unscaled mass).
+    /// Before stage 2: start the force sums with external loads and weight (unscaled mass).
     fn clear_forces(&mut self) {
         let g = self.config.gravity;
         for p in self.particles.as_mut_slice() {
@@ -233,7 +235,19 @@ impl<S: Storage> World<S> {
         d.bonds_intact = intact;
     }
 
-    /// Stage 3 (before the contact forces): the total normal stiffness of each clump's
+    /// Stage 3: contact forces. Each clump's contact stiffness first, then the contacts
+    /// between particles and against geometry; clumps gather their members' forces and
+    /// bonded bodies get the non-viscous damping, which also refuses non-finite forces (a
+    /// blow-up) before anything moves.
+    fn contact_forces(&mut self, dt: f64, d: &mut Diagnostics) -> Result<()> {
+        self.clump_contact_stiffness();
+        self.particle_contacts(dt, d);
+        self.geometry_contacts(dt, d);
+        self.gather_clump_forces();
+        self.bond_damping(dt, d)
+    }
+
+    /// Stage 3, first: the total normal stiffness of each clump's
     /// contacts, by which they share the clump's mass (`inertial`), and, for body restitution,
     /// its summed spring force and deepest overlap (`Clump::contact_exponent`). Only clump
     /// members count.
@@ -287,8 +301,7 @@ impl<S: Storage> World<S> {
     }
 
     /// Stage 3a: particle–particle contacts (the world's contact law).
-    fn contact_forces(&mut self, d: &mut Diagnostics) {
-        let dt = self.config.dt;
+    fn particle_contacts(&mut self, dt: f64, d: &mut Diagnostics) {
         let s = self.config.density_scale;
         let mode = self.config.clump_restitution;
         let law = self.config.contact_law;
@@ -362,8 +375,7 @@ impl<S: Storage> World<S> {
     }
 
     /// Stage 3b: particle–geometry contacts; reaction force and torque on each body.
-    fn geometry_forces(&mut self, d: &mut Diagnostics) {
-        let dt = self.config.dt;
+    fn geometry_contacts(&mut self, dt: f64, d: &mut Diagnostics) {
         let s = self.config.density_scale;
         let mode = self.config.clump_restitution;
         let law = self.config.contact_law;
@@ -459,8 +471,7 @@ impl<S: Storage> World<S> {
     /// force) and stop a loaded structure short of equilibrium.
     ///
     /// The same pass refuses non-finite forces (a blow-up) before anything moves.
-    fn bond_damping(&mut self, d: &mut Diagnostics) -> Result<()> {
-        let dt = self.config.dt;
+    fn bond_damping(&mut self, dt: f64, d: &mut Diagnostics) -> Result<()> {
         let mut dissipated = 0.0;
         for (i, p) in self.particles.as_mut_slice().iter_mut().enumerate() {
             if !(is_finite(&p.force) && is_finite(&p.torque)) {
@@ -491,8 +502,7 @@ impl<S: Storage> World<S> {
     }
 
     /// Stage 4: advance particles, clumps (and their members) and geometry.
-    fn integrate(&mut self, d: &mut Diagnostics) {
-        let dt = self.config.dt;
+    fn integrate(&mut self, dt: f64, d: &mut Diagnostics) {
         let s = self.config.density_scale;
         let scheme = self.config.integrator;
         let e1 = integrate::particles(self.particles.as_mut_slice(), dt, s, scheme);
@@ -549,6 +559,14 @@ impl<S: Storage> World<S> {
         let (l, st) = (&b.load, &b.stiffness);
         d.released_energy += 0.5 * l.axial() * l.axial() / st.k1
             + 0.5 * (l.moment_a.norm_squared() + l.moment_b.norm_squared()) / st.k5.max(st.k4);
+    }
+
+    /// Stage 6: the step's diagnostics (the energies and counts the stages measured) with
+    /// the step counted and the clock advanced by `dt`.
+    fn finish_diagnostics(&mut self, mut d: Diagnostics, dt: f64) {
+        d.step += 1;
+        d.time += dt;
+        self.diagnostics = d;
     }
 }
 

@@ -39,11 +39,11 @@ pub fn chain(w: &mut OwnedWorld, n: usize, r: f64, mat: u16, class: u16) {
     w.add_bonds(&list).unwrap();
 }
 
-/// Step until the kinetic energy stays below `ke_tol` (checked every 1000 steps) or `max` steps.
-pub fn settle(w: &mut OwnedWorld, ke_tol: f64, max: u64) -> u64 {
+/// Step by `dt` until the kinetic energy stays below `ke_tol` (checked every 1000 steps) or `max` steps.
+pub fn settle(w: &mut OwnedWorld, dt: f64, ke_tol: f64, max: u64) -> u64 {
     let mut n = 0;
     while n < max {
-        w.step_n(1000).unwrap();
+        w.step_n(1000, dt).unwrap();
         n += 1000;
         if w.diagnostics().kinetic_energy < ke_tol {
             break;
