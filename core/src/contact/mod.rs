@@ -149,8 +149,9 @@ pub trait ContactLaw {
     fn normal_spring_force(&self, p: &PairProps, radius: f64, overlap: f64) -> f64;
 }
 
-/// Contact law of a world (static dispatch over the laws, as `bond::LawKind` for bonds).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+/// Contact law of a world (static dispatch over the laws, as `bond::LawKind` for bonds); a
+/// law with parameters carries them in its variant.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub enum LawKind {
     /// Hertz–Mindlin no-slip with EDEM type A rolling friction ([`hertz_mindlin`]).
     #[default]
