@@ -300,11 +300,15 @@ impl<S: Storage> World<S> {
         }
     }
 
+    /// What every contact of a step reads from the configuration: density scale, clump
+    /// restitution mode, contact law.
+    fn contact_settings(&self) -> (f64, ClumpRestitution, contact::LawKind) {
+        (self.config.density_scale, self.config.clump_restitution, self.config.contact_law)
+    }
+
     /// Stage 3a: particle–particle contacts (the world's contact law).
     fn particle_contacts(&mut self, dt: f64, d: &mut Diagnostics) {
-        let s = self.config.density_scale;
-        let mode = self.config.clump_restitution;
-        let law = self.config.contact_law;
+        let (s, mode, law) = self.contact_settings();
         let ps = self.particles.as_mut_slice();
         let cs = self.clumps.as_slice();
         let mut energy = 0.0;
@@ -376,9 +380,7 @@ impl<S: Storage> World<S> {
 
     /// Stage 3b: particle–geometry contacts; reaction force and torque on each body.
     fn geometry_contacts(&mut self, dt: f64, d: &mut Diagnostics) {
-        let s = self.config.density_scale;
-        let mode = self.config.clump_restitution;
-        let law = self.config.contact_law;
+        let (s, mode, law) = self.contact_settings();
         let ps = self.particles.as_mut_slice();
         let cs = self.clumps.as_slice();
         let bodies = self.bodies.as_mut_slice();
