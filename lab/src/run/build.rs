@@ -4,7 +4,7 @@
 use std::collections::BTreeMap;
 
 use maizedem_core::{
-    BondClass, Capacity, ClumpMass, Error as CoreError, GeometryBody, Interaction, LawKind, Material, Owned, PlasticParams, Shape, SphereDesc, Store,
+    timestep, BondClass, Capacity, ClumpMass, ContactLawKind, Error as CoreError, GeometryBody, Interaction, LawKind, Material, Owned, PlasticParams, Shape, SphereDesc, Store,
     Vec3, World, WorldBuffers, WorldConfig,
 };
 
@@ -126,7 +126,6 @@ fn build_with(s: &Scenario, cap: &Capacity) -> Result<Built> {
     let f = s.file();
     let n = &f.numerics;
     let config = WorldConfig {
-        dt: if n.dt > 0.0 { n.dt } else { 1e-7 },
         gravity: Vec3::from(n.gravity),
         integrator: n.integrator.core(),
         density_scale: n.density_scale,
@@ -135,6 +134,7 @@ fn build_with(s: &Scenario, cap: &Capacity) -> Result<Built> {
         check_time_step: true,
         clump_restitution: n.clump_restitution.core(),
         mesh_contacts: n.mesh_contacts.core(),
+        contact_law: ContactLawKind::HertzMindlin,
     };
     let mut w = World::new(WorldBuffers::with_capacity(cap), config)?;
     let mut names = Names {
@@ -242,17 +242,14 @@ fn build_with(s: &Scenario, cap: &Capacity) -> Result<Built> {
         let i = names.particle(&l.particle)?;
         w.set_external_load(i, Vec3::from(l.force), Vec3::from(l.torque))?;
     }
-    // Time step: given, or a fraction of the stability limit.
+    // Time step: given, or a fraction of the stability limit; checked against the limit
+    // here, so a scenario with an unstable dt is refused when built, not at its first step.
     let limit = w.stability_limit();
-    let (lim, criterion) = limit.limit();
-    let dt = if n.dt > 0.0 { n.dt } else { n.dt_safety * lim };
+    let dt = if n.dt > 0.0 { n.dt } else { timestep::safe_dt(&limit, n.dt_safety) };
     if !dt.is_finite() {
         return Err(LabError::invalid("no stability limit (no free particle); set numerics.dt"));
     }
-    if dt > lim {
-        return Err(LabError::Core(CoreError::UnstableTimeStep { dt, limit: lim, criterion }));
-    }
-    w.set_dt(dt)?;
+    timestep::check_stable(dt, &limit)?;
 
     // Inputs.
     let mut inputs = Vec::new();

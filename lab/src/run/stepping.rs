@@ -2,7 +2,7 @@
 //! derived outputs updated after each.
 
 use maizedem_core::math::quat_from_rotation_vector;
-use maizedem_core::{Owned, Quat, Vec3, World};
+use maizedem_core::{timestep, Error as CoreError, Owned, Quat, Vec3, World};
 
 use super::bindings::Outputs;
 use crate::error::{LabError, Result};
@@ -28,30 +28,30 @@ pub(super) fn apply_drives(world: &mut World<Owned>, drives: &[RigidDrive], t: f
     Ok(())
 }
 
-/// The sub-steps of a communication step of length `h` (s) for a nominal step `dt`:
-/// n = ceil(h/dt − 1e-9) equal sub-steps of h/n ≤ dt.
+/// The sub-steps of a communication step of length `h` (s) for a nominal step `dt`: the
+/// engine's one rule ([`timestep::substeps`]), n = ceil(h/dt − 1e-9) equal sub-steps of h/n.
 pub(super) fn plan(h: f64, dt: f64) -> Result<(u64, f64)> {
     if !(h > 0.0 && h.is_finite()) {
         return Err(LabError::invalid(format!("communication step {h} s: must be > 0 and finite")));
     }
-    let n = (h / dt - 1e-9).ceil().max(1.0);
-    if n > 1e12 {
-        return Err(LabError::invalid(format!("communication step {h} s would take {n:e} sub-steps of {dt:e} s")));
+    match timestep::substeps(h, dt) {
+        Ok(s) => Ok((s.count, s.dt)),
+        Err(CoreError::InvalidParameter { name: "substeps", value }) => {
+            Err(LabError::invalid(format!("communication step {h} s would take {value:e} sub-steps of {dt:e} s")))
+        }
+        Err(e) => Err(e.into()),
     }
-    let n = n as u64;
-    Ok((n, h / n as f64))
 }
 
 /// Take `n` sub-steps of `dt` (never allocates); on a core error the world stays after the
 /// last good sub-step.
 pub(super) fn substeps(world: &mut World<Owned>, drives: &[RigidDrive], outputs: &mut Outputs, n: u64, dt: f64) -> Result<()> {
-    world.set_dt(dt)?;
     for _ in 0..n {
         if !drives.is_empty() {
             let t = world.time();
             apply_drives(world, drives, t)?;
         }
-        world.step()?;
+        world.step(dt)?;
         outputs.update_derived(world, dt);
     }
     Ok(())
