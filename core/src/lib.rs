@@ -23,6 +23,7 @@ extern crate std;
 pub mod body;
 pub mod bond;
 pub mod buffers;
+pub mod checksum;
 pub mod contact;
 pub mod detect;
 pub mod diagnostics;

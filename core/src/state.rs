@@ -435,15 +435,6 @@ pub(crate) fn put_f64(w: &mut Writer, x: f64) {
 pub(crate) fn get_f64(r: &mut Reader) -> Result<f64> {
     r.f()
 }
-/// FNV-1a of a byte slice.
-pub fn checksum(b: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &x in b {
-        h ^= x as u64;
-        h = h.wrapping_mul(0x0100_0000_01b3);
-    }
-    h
-}
 
 impl<'a> Reader<'a> {
     /// Bytes consumed so far.

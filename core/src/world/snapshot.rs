@@ -1,6 +1,7 @@
 //! Snapshots of the dynamic state (save, load, size) and its hash.
 
 use crate::body::{Clump, Particle};
+use crate::checksum::{fnv1a64, Fnv1a};
 use crate::bond::{self, Bond};
 use crate::contact::{Pair, WallPair};
 use crate::diagnostics::Diagnostics;
@@ -15,29 +16,29 @@ impl<S: Storage> World<S> {
     /// FNV-1a hash of the full dynamic state (positions, orientations, velocities, bond
     /// status and loads, contact histories): equal hashes mean bit-identical runs.
     pub fn state_hash(&self) -> u64 {
-        let mut h = Fnv(0xcbf2_9ce4_8422_2325);
+        let mut h = Fnv1a::new();
         for p in self.particles.as_slice() {
-            h.vec(&p.position);
-            h.vec(&p.velocity);
-            h.vec(&p.angular_velocity);
-            h.f(p.orientation.w);
-            h.vec(&p.orientation.imag());
+            vec3(&mut h, &p.position);
+            vec3(&mut h, &p.velocity);
+            vec3(&mut h, &p.angular_velocity);
+            h.f64(p.orientation.w);
+            vec3(&mut h, &p.orientation.imag());
         }
         for b in self.bonds.as_slice() {
-            h.u(b.is_intact() as u64);
-            h.vec(&b.load.force_b);
-            h.vec(&b.load.moment_a);
-            h.vec(&b.load.moment_b);
+            h.u64(b.is_intact() as u64);
+            vec3(&mut h, &b.load.force_b);
+            vec3(&mut h, &b.load.moment_a);
+            vec3(&mut h, &b.load.moment_b);
         }
         for p in self.pairs.as_slice() {
-            h.u(p.key());
-            h.vec(&p.tangential);
+            h.u64(p.key());
+            vec3(&mut h, &p.tangential);
         }
         for c in self.clumps.as_slice() {
-            h.vec(&c.position);
-            h.vec(&c.angular_momentum);
+            vec3(&mut h, &c.position);
+            vec3(&mut h, &c.angular_momentum);
         }
-        h.0
+        h.finish()
     }
 
     /// Counts a snapshot must match: particles, clumps, bonds, bodies, shapes, and
@@ -95,7 +96,7 @@ impl<S: Storage> World<S> {
         if body_len + 8 > cap {
             return Err(Error::CapacityExceeded { store: Store::State, capacity: cap, needed: body_len + 8 });
         }
-        let sum = state::checksum(&out[..body_len]);
+        let sum = fnv1a64(&out[..body_len]);
         out[body_len..body_len + 8].copy_from_slice(&sum.to_le_bytes());
         Ok(body_len + 8)
     }
@@ -118,7 +119,7 @@ impl<S: Storage> World<S> {
             return Err(Error::BufferMismatch { what: "snapshot truncated" });
         }
         let (body, sum) = snap.split_at(snap.len() - 8);
-        if state::checksum(body) != u64::from_le_bytes(sum.try_into().unwrap_or([0; 8])) {
+        if fnv1a64(body) != u64::from_le_bytes(sum.try_into().unwrap_or([0; 8])) {
             return Err(Error::BufferMismatch { what: "snapshot checksum mismatch (corrupted)" });
         }
         let mut r = Reader::new(body);
@@ -217,20 +218,8 @@ impl<S: Storage> World<S> {
     }
 }
 
-struct Fnv(u64);
-impl Fnv {
-    fn u(&mut self, x: u64) {
-        for byte in x.to_le_bytes() {
-            self.0 ^= byte as u64;
-            self.0 = self.0.wrapping_mul(0x0100_0000_01b3);
-        }
-    }
-    fn f(&mut self, x: f64) {
-        self.u(x.to_bits())
-    }
-    fn vec(&mut self, v: &Vec3) {
-        self.f(v.x);
-        self.f(v.y);
-        self.f(v.z);
-    }
+fn vec3(h: &mut Fnv1a, v: &Vec3) {
+    h.f64(v.x);
+    h.f64(v.y);
+    h.f64(v.z);
 }

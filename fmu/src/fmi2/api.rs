@@ -689,14 +689,6 @@ pub unsafe fn unsupported<M: Model>(c: Component, fname: &'static str, why: &'st
 
 // ------------------------------------------------------------------ FMU state
 
-fn fnv1a(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in bytes {
-        h ^= *b as u64;
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
-}
 
 /// Layout of a serialized state (little endian):
 /// `"MZFMUST1"`, GUID length (u8) and bytes, mode (u8), startTime, time, stopTimeDefined (u8),
@@ -721,7 +713,7 @@ fn write_state<M: Model>(inst: &mut Instance<M>, out: &mut Vec<u8>) -> Result<()
     inst.model.save_state(out, &inst.log)?;
     let n = (out.len() - model_at) as u64;
     out[len_at..len_at + 8].copy_from_slice(&n.to_le_bytes());
-    let sum = fnv1a(out);
+    let sum = maizedem_core::checksum::fnv1a64(out);
     out.extend_from_slice(&sum.to_le_bytes());
     Ok(())
 }
@@ -743,7 +735,7 @@ fn parse_state<M: Model>(b: &[u8]) -> Result<Parsed<'_>, String> {
     }
     let (body, sum) = b.split_at(b.len() - 8);
     let sum = u64::from_le_bytes(sum.try_into().unwrap());
-    if fnv1a(body) != sum {
+    if maizedem_core::checksum::fnv1a64(body) != sum {
         return Err(format!("checksum mismatch ({} bytes): the state is corrupted", b.len()));
     }
     let mut p = 8;

@@ -3,6 +3,8 @@
 
 use std::fmt::Write;
 
+use maizedem_core::checksum::{self, Fnv1a};
+
 use super::log::CATEGORIES;
 use super::spec::{Causality, Initial, Model, Start, VarType};
 
@@ -153,22 +155,18 @@ fn render<M: Model>(guid: &str) -> String {
     x
 }
 
-fn fnv1a(bytes: &[u8], basis: u64) -> u64 {
-    let mut h = basis;
-    for b in bytes {
-        h ^= *b as u64;
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
-}
 
 /// The GUID: a 128-bit FNV-1a hash of modelDescription.xml rendered without a GUID (so of
 /// the variable table, the metadata with the version, the units and the capability flags),
 /// written as `{8-4-4-4-12}`. Stable as long as none of those change.
 pub fn compute_guid<M: Model>() -> String {
     let text = render::<M>("");
-    let a = fnv1a(text.as_bytes(), 0xcbf2_9ce4_8422_2325);
-    let b = fnv1a(text.as_bytes(), 0x84222325_cbf29ce4);
+    let half = |basis| {
+        let mut h = Fnv1a::with_basis(basis);
+        h.bytes(text.as_bytes());
+        h.finish()
+    };
+    let (a, b) = (half(checksum::OFFSET_BASIS), half(0x84222325_cbf29ce4));
     let h = ((a as u128) << 64) | b as u128;
     let s = format!("{h:032x}");
     format!("{{{}-{}-{}-{}-{}}}", &s[0..8], &s[8..12], &s[12..16], &s[16..20], &s[20..32])

@@ -147,7 +147,7 @@ impl Run {
         }
         out[at..at + 8].copy_from_slice(&(wn as u64).to_le_bytes());
         at += 8;
-        let sum = maizedem_core::state::checksum(&out[..at]);
+        let sum = maizedem_core::checksum::fnv1a64(&out[..at]);
         out[at..at + 8].copy_from_slice(&sum.to_le_bytes());
         Ok(at + 8)
     }
@@ -161,7 +161,7 @@ impl Run {
             return Err(bad("x"));
         }
         let (body, sum) = snap.split_at(snap.len() - 8);
-        if maizedem_core::state::checksum(body) != u64::from_le_bytes(sum.try_into().unwrap_or([0; 8])) {
+        if maizedem_core::checksum::fnv1a64(body) != u64::from_le_bytes(sum.try_into().unwrap_or([0; 8])) {
             return Err(LabError::Core(CoreError::BufferMismatch { what: "snapshot checksum mismatch (corrupted)" }));
         }
         let wn = u64::from_le_bytes(body[body.len() - 8..].try_into().unwrap_or([0; 8])) as usize;
