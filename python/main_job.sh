@@ -7,7 +7,13 @@
 # command go to the validation step (e.g. --set calibrated-thesis, --only SC,TB).
 set -euo pipefail
 cd "$(dirname "$0")/.."
+t0=$SECONDS
+phase() { echo; echo "== $* ($((SECONDS - t0)) s)"; }
+phase "Python environment"
 bash python/setup_venv.sh
 export PYTHONPATH=python
+phase "FMU build and verification scenarios"
 .venv/bin/python -m maizedem.verify
+phase "virtual laboratory (validation against the thesis's measurements)"
 .venv/bin/python -m maizedem.validate --fmu out/fmu/MaizeLab.fmu "$@"
+phase "main job done: out/verification/report.md, out/validation/report.md"

@@ -7,6 +7,9 @@ cd "$(dirname "$0")/.."
 t0=$SECONDS
 step() { echo; echo "== $* ($((SECONDS - t0)) s)"; }
 
+step "lab has no import circle among its files"
+python3 tests/import_circles.py lab/src
+
 step "core builds no_std (default features)"
 cargo build -p maizedem-core
 

@@ -48,6 +48,6 @@ pub fn load(name_or_path: &str) -> Result<Scenario> {
     Err(LabError::Unknown(format!(
         "scenario '{name_or_path}' is neither a built-in ({}), an experiment ({}, with options ?key=value&...) nor an existing file",
         builtin_names().collect::<Vec<_>>().join(", "),
-        experiment::NAMES.join(", ")
+        experiment::names().collect::<Vec<_>>().join(", ")
     )))
 }

@@ -11,11 +11,13 @@ REPO = pathlib.Path(__file__).resolve().parents[2]
 
 
 def build(out_dir=REPO / "out" / "fmu"):
-    """Build MaizeLab.fmu with the project's build command; returns its path."""
-    cmd = ["cargo", "run", "--quiet", "--release", "-p", "maizedem-fmu", "--bin", "build-fmu", "--", str(out_dir)]
-    r = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True)
+    """Build MaizeLab.fmu with the project's build command; returns its path. Cargo's
+    progress goes to the terminal (a first release build takes minutes)."""
+    print("building MaizeLab.fmu (cargo, release profile; minutes on a fresh checkout) ...", flush=True)
+    cmd = ["cargo", "run", "--release", "-p", "maizedem-fmu", "--bin", "build-fmu", "--", str(out_dir)]
+    r = subprocess.run(cmd, cwd=REPO, stdout=subprocess.PIPE, text=True)
     if r.returncode != 0:
-        raise RuntimeError(f"build-fmu failed:\n{r.stdout}\n{r.stderr}")
+        raise RuntimeError(f"build-fmu failed (its messages are above):\n{r.stdout}")
     path = pathlib.Path(r.stdout.strip().splitlines()[-1])
     return path if path.is_absolute() else REPO / path
 

@@ -60,8 +60,9 @@ def main(argv=None):
         fig.savefig(out / f"{name}.png", dpi=110)
         plt.close(fig)
 
-    rust = subprocess.run(["cargo", "run", "--quiet", "--release", "-p", "maizedem-lab", "--bin", "maizedem-verify"],
-                          cwd=fmu.REPO, capture_output=True, text=True)
+    print("the same checks through the Rust library (cargo, release) ...", flush=True)
+    rust = subprocess.run(["cargo", "run", "--release", "-p", "maizedem-lab", "--bin", "maizedem-verify"],
+                          cwd=fmu.REPO, stdout=subprocess.PIPE, text=True)
     passed = sum(r["passed"] for r in rows)
     report = {"fmu": str(path), "metrics": rows, "summary": {"n": len(rows), "passed": passed},
               "rust_library_table": rust.stdout}

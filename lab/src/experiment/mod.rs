@@ -37,29 +37,27 @@ use crate::scenario::ScenarioFile;
 
 pub use common::{default_set, Options};
 
+/// Every experiment: its name and its builder, in the thesis's order of presentation.
+const EXPERIMENTS: &[(&str, fn(&Options) -> Result<ScenarioFile>)] =
+    &[("SC", sc::build), ("LC", lc::build), ("TB", tb::build), ("CB", cb::build), ("DC", dc::build), ("ED", ed::build), ("EC", ec::build)];
+
 /// Experiment names.
-pub const NAMES: &[&str] = &["SC", "LC", "TB", "CB", "DC", "ED", "EC"];
+pub fn names() -> impl ExactSizeIterator<Item = &'static str> + Clone {
+    EXPERIMENTS.iter().map(|(n, _)| *n)
+}
 
 /// The scenario file of experiment `spec` ("NAME" or "NAME?options"), or None when the
 /// name is not an experiment.
 pub fn lookup(spec: &str) -> Option<Result<ScenarioFile>> {
     let (name, query) = spec.split_once('?').unwrap_or((spec, ""));
-    if !NAMES.contains(&name) {
-        return None;
-    }
-    Some(Options::parse(query).and_then(|o| build(name, &o)))
+    let (_, builder) = EXPERIMENTS.iter().find(|(n, _)| *n == name)?;
+    Some(Options::parse(query).and_then(|o| builder(&o)))
 }
 
 /// Build experiment `name` with `options`.
 pub fn build(name: &str, options: &Options) -> Result<ScenarioFile> {
-    match name {
-        "SC" => sc::build(options),
-        "LC" => lc::build(options),
-        "TB" => tb::build(options),
-        "CB" => cb::build(options),
-        "DC" => dc::build(options),
-        "ED" => ed::build(options),
-        "EC" => ec::build(options),
-        _ => Err(LabError::Unknown(format!("experiment '{name}' (known: {})", NAMES.join(", ")))),
+    match EXPERIMENTS.iter().find(|(n, _)| *n == name) {
+        Some((_, builder)) => builder(options),
+        None => Err(LabError::Unknown(format!("experiment '{name}' (known: {})", names().collect::<Vec<_>>().join(", ")))),
     }
 }
