@@ -51,7 +51,7 @@ impl RunSpec {
             if item.is_empty() {
                 continue;
             }
-            let (name, value) = item.split_once('=').ok_or_else(|| LabError::Parse(format!("override '{item}' is not of the form name=value")))?;
+            let (name, value) = item.split_once('=').ok_or_else(|| LabError::Parse(format!("override '{item}' is not name=value")))?;
             let (name, value) = (name.trim(), value.trim());
             if name.is_empty() {
                 return Err(LabError::Parse(format!("override '{item}' has an empty name")));
