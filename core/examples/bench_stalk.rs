@@ -10,7 +10,8 @@
 //!
 //! Size: `STALK_RINGS` (555 → 9990 spheres), or `--rings N`, or `--spheres N`
 //! (rings = ceil(N/18): 1000 → 56 rings, 100000 → 5556). Steps: `STALK_STEPS` (2000),
-//! `STALK_WARMUP` (200). Only the timed steps are measured (std::time::Instant).
+//! `STALK_WARMUP` (200). Threads: `STALK_THREADS` (1; 0 = all cores; more than one needs
+//! `--features parallel`). Only the timed steps are measured (std::time::Instant).
 //!
 //! Prints a summary and one line `RESULT {json}`.
 //!
@@ -132,7 +133,8 @@ fn main() {
         shapes: 0,
     };
     let mem = cap.bytes();
-    let config = WorldConfig { gravity: Vec3::new(0.0, 0.0, -9.81), skin: SKIN, ..Default::default() };
+    let threads = env_usize("STALK_THREADS", 1);
+    let config = WorldConfig { gravity: Vec3::new(0.0, 0.0, -9.81), skin: SKIN, threads, ..Default::default() };
     let mut w = World::new(WorldBuffers::with_capacity(&cap), config).expect("world");
     let mat = w.add_material(Material { youngs_modulus: E_P, poisson_ratio: NU_P, density: RHO }).unwrap();
     w.set_interaction(mat, mat, Interaction { restitution: 1.0, static_friction: MU, rolling_friction: 0.0, modulus_scale: 1.0 }).unwrap();
@@ -183,10 +185,10 @@ fn main() {
         cap.particles, cap.bonds, cap.contacts, w.skin()
     );
     println!(
-        "  memory: {} B/particle, {} B/bond, {} B/contact slot, total {:.2} MB",
-        mem.per_particle, mem.per_bond, mem.per_contact, mem.total as f64 / 1e6
+        "  memory: {} B/particle, {} B/bond, {} B/contact slot, gather {:.2} MB, total {:.2} MB",
+        mem.per_particle, mem.per_bond, mem.per_contact, mem.gather as f64 / 1e6, mem.total as f64 / 1e6
     );
-    println!("  set-up {setup_s:.3} s; timed loop {loop_s:.4} s");
+    println!("  threads {threads}; set-up {setup_s:.3} s; timed loop {loop_s:.4} s");
     println!("  {pps:.4e} particle-steps/s, {bps:.4e} bond-steps/s, {:.1} ns per step per particle", loop_s / (n as f64 * steps as f64) * 1e9);
     println!(
         "  candidates {} (pairs held by intact bonds excluded), contacts {}, rebuilds {} (timed {}), intact bonds {}",
@@ -205,7 +207,7 @@ fn main() {
         probe_d.x, probe_d.y, probe_d.z
     );
     println!(
-        "RESULT {{\"code\": \"maizedem\", \"version\": \"{}\", \"threads\": 1, \"spheres\": {n}, \"rings\": {rings}, \"bonds\": {nb}, \
+        "RESULT {{\"code\": \"maizedem\", \"version\": \"{}\", \"threads\": {threads}, \"spheres\": {n}, \"rings\": {rings}, \"bonds\": {nb}, \
 \"warmup\": {warmup}, \"steps\": {steps}, \"dt\": {DT:e}, \"setup_s\": {setup_s}, \"loop_s\": {loop_s}, \
 \"particle_steps_per_s\": {pps}, \"bond_steps_per_s\": {bps}, \"candidates\": {}, \"candidates_nonbonded\": {}, \
 \"rebuilds\": {}, \"rebuilds_timed\": {}, \"contacts\": {}, \"ke\": {:e}, \"ke_halfstep\": {ke_half:e}, \

@@ -3,6 +3,7 @@
 use crate::body::{Clump, Particle};
 use crate::bond::Bond;
 use crate::contact::{Pair, WallPair};
+use crate::gather::{BondLoad, PairLoad};
 use crate::geometry::{GeometryBody, ShapeEntry};
 use crate::math::Vec3;
 use crate::storage::Storage;
@@ -39,7 +40,9 @@ impl Capacity {
         let per_bond = size_of::<Bond>() + size_of::<u32>();
         let per_contact = 2 * size_of::<Pair>();
         let per_geometry_contact = 2 * size_of::<WallPair>();
-        let total = per_particle * self.particles
+        let gather = self.gather_bytes();
+        let total = gather
+            + per_particle * self.particles
             + 2 * size_of::<u32>() * self.cell_buckets()
             + size_of::<Clump>() * self.clumps
             + per_bond * self.bonds
@@ -47,7 +50,18 @@ impl Capacity {
             + per_geometry_contact * self.geometry_contacts
             + size_of::<GeometryBody>() * self.geometry_bodies
             + size_of::<ShapeEntry>() * self.shapes;
-        MemoryReport { per_particle, per_bond, per_contact, per_geometry_contact, total }
+        MemoryReport { per_particle, per_bond, per_contact, per_geometry_contact, gather, total }
+    }
+
+    /// Bytes of the buffers of the parallel gather ([`crate::gather`]): what
+    /// [`WorldBuffers::with_capacity`] allocates with the feature `parallel`, else 0.
+    pub fn gather_bytes(&self) -> usize {
+        if !cfg!(feature = "parallel") {
+            return 0;
+        }
+        use core::mem::size_of;
+        let rows = 2 * size_of::<u32>() * (self.particles + 1);
+        rows + (size_of::<BondLoad>() + 2 * size_of::<u32>()) * self.bonds + (size_of::<PairLoad>() + 2 * size_of::<u32>()) * self.contacts
     }
 }
 
@@ -62,13 +76,16 @@ pub struct MemoryReport {
     pub per_contact: usize,
     /// Per geometry contact slot.
     pub per_geometry_contact: usize,
+    /// The parallel gather's per-item loads and adjacency (0 without the feature `parallel`).
+    pub gather: usize,
     /// All buffers.
     pub total: usize,
 }
 
 /// Every buffer a [`World`](crate::World) uses. With [`Borrowed`](crate::storage::Borrowed)
 /// storage these are caller slices (e.g. statics), with [`Owned`](crate::storage::Owned)
-/// they are allocated once by [`WorldBuffers::with_capacity`].
+/// they are allocated once by [`WorldBuffers::with_capacity`]. The six buffers of the
+/// parallel gather may be empty (with_capacity leaves them so without the feature `parallel`).
 pub struct WorldBuffers<S: Storage> {
     /// Particles (capacity: particles).
     pub particles: S::Buf<Particle>,
@@ -100,6 +117,19 @@ pub struct WorldBuffers<S: Storage> {
     pub geometry_bodies: S::Buf<GeometryBody>,
     /// Shapes.
     pub shapes: S::Buf<ShapeEntry>,
+    /// Loads of each bond for the parallel gather (bonds, or empty: then the step runs on
+    /// one thread whatever `WorldConfig::threads` says).
+    pub bond_loads: S::Buf<BondLoad>,
+    /// Loads of each contact for the parallel gather (contacts, or empty).
+    pub pair_loads: S::Buf<PairLoad>,
+    /// Row starts of each particle's bonds (particles + 1, or empty).
+    pub bond_rows: S::Buf<u32>,
+    /// Each particle's bonds in bond order (2 × bonds, or empty).
+    pub bond_entries: S::Buf<u32>,
+    /// Row starts of each particle's contacts (particles + 1, or empty).
+    pub pair_rows: S::Buf<u32>,
+    /// Each particle's contacts in pair order (2 × contacts, or empty).
+    pub pair_entries: S::Buf<u32>,
 }
 
 #[cfg(feature = "alloc")]
@@ -107,6 +137,8 @@ impl WorldBuffers<crate::storage::Owned> {
     /// Allocate every buffer once for capacity `c`.
     pub fn with_capacity(c: &Capacity) -> Self {
         use alloc::vec;
+        // The gather buffers only with the feature `parallel`.
+        let g = |n: usize| if cfg!(feature = "parallel") { n } else { 0 };
         WorldBuffers {
             particles: vec![Particle::EMPTY; c.particles].into_boxed_slice(),
             reference_positions: vec![Vec3::zeros(); c.particles].into_boxed_slice(),
@@ -123,6 +155,12 @@ impl WorldBuffers<crate::storage::Owned> {
             wall_pairs_scratch: vec![WallPair::EMPTY; c.geometry_contacts].into_boxed_slice(),
             geometry_bodies: vec![GeometryBody::EMPTY; c.geometry_bodies].into_boxed_slice(),
             shapes: vec![ShapeEntry::EMPTY; c.shapes].into_boxed_slice(),
+            bond_loads: vec![BondLoad::EMPTY; g(c.bonds)].into_boxed_slice(),
+            pair_loads: vec![PairLoad::EMPTY; g(c.contacts)].into_boxed_slice(),
+            bond_rows: vec![0u32; g(c.particles + 1)].into_boxed_slice(),
+            bond_entries: vec![0u32; g(2 * c.bonds)].into_boxed_slice(),
+            pair_rows: vec![0u32; g(c.particles + 1)].into_boxed_slice(),
+            pair_entries: vec![0u32; g(2 * c.contacts)].into_boxed_slice(),
         }
     }
 }

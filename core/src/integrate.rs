@@ -56,45 +56,57 @@ pub struct StepEnergy {
 pub fn particles(ps: &mut [Particle], dt: f64, s: f64, scheme: Integrator) -> StepEnergy {
     let mut ke = 0.0;
     for p in ps.iter_mut() {
-        match p.motion {
-            Motion::Free => {
-                let m = s * p.mass;
-                let i = s * p.inertia;
-                let a = p.force / m;
-                let alpha = p.torque / i;
-                match scheme {
-                    Integrator::ExplicitEuler => {
-                        ke += 0.5 * (m * p.velocity.norm_squared() + i * p.angular_velocity.norm_squared());
-                        p.position += p.velocity * dt;
-                        p.orientation = rotate(&p.orientation, &p.angular_velocity, dt);
-                        p.velocity += a * dt;
-                        p.angular_velocity += alpha * dt;
-                    }
-                    Integrator::SymplecticEuler => {
-                        let v_old = p.velocity;
-                        let w_old = p.angular_velocity;
-                        p.velocity += a * dt;
-                        p.angular_velocity += alpha * dt;
-                        let vm = 0.5 * (v_old + p.velocity);
-                        let wm = 0.5 * (w_old + p.angular_velocity);
-                        ke += 0.5 * (m * vm.norm_squared() + i * wm.norm_squared());
-                        p.position += p.velocity * dt;
-                        p.orientation = rotate(&p.orientation, &p.angular_velocity, dt);
-                    }
-                }
-            }
-            Motion::Prescribed => {
-                p.position += p.velocity * dt;
-                p.orientation = rotate(&p.orientation, &p.angular_velocity, dt);
-            }
-            Motion::Fixed => {
-                p.velocity = Vec3::zeros();
-                p.angular_velocity = Vec3::zeros();
-            }
-            Motion::ClumpMember => {}
+        if let Some(e) = particle(p, dt, s, scheme) {
+            ke += e;
         }
     }
     StepEnergy { kinetic: ke }
+}
+
+/// Advance one particle (see [`particles`]); a free particle's kinetic energy at t_n.
+#[inline]
+pub fn particle(p: &mut Particle, dt: f64, s: f64, scheme: Integrator) -> Option<f64> {
+    match p.motion {
+        Motion::Free => {
+            let m = s * p.mass;
+            let i = s * p.inertia;
+            let a = p.force / m;
+            let alpha = p.torque / i;
+            match scheme {
+                Integrator::ExplicitEuler => {
+                    let ke = 0.5 * (m * p.velocity.norm_squared() + i * p.angular_velocity.norm_squared());
+                    p.position += p.velocity * dt;
+                    p.orientation = rotate(&p.orientation, &p.angular_velocity, dt);
+                    p.velocity += a * dt;
+                    p.angular_velocity += alpha * dt;
+                    Some(ke)
+                }
+                Integrator::SymplecticEuler => {
+                    let v_old = p.velocity;
+                    let w_old = p.angular_velocity;
+                    p.velocity += a * dt;
+                    p.angular_velocity += alpha * dt;
+                    let vm = 0.5 * (v_old + p.velocity);
+                    let wm = 0.5 * (w_old + p.angular_velocity);
+                    let ke = 0.5 * (m * vm.norm_squared() + i * wm.norm_squared());
+                    p.position += p.velocity * dt;
+                    p.orientation = rotate(&p.orientation, &p.angular_velocity, dt);
+                    Some(ke)
+                }
+            }
+        }
+        Motion::Prescribed => {
+            p.position += p.velocity * dt;
+            p.orientation = rotate(&p.orientation, &p.angular_velocity, dt);
+            None
+        }
+        Motion::Fixed => {
+            p.velocity = Vec3::zeros();
+            p.angular_velocity = Vec3::zeros();
+            None
+        }
+        Motion::ClumpMember => None,
+    }
 }
 
 /// Midpoint orientation update of a rigid body with angular momentum `l`.

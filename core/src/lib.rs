@@ -11,7 +11,8 @@
 //! The step pipeline is described in [`world`]; ARCHITECTURE.md maps the modules.
 //!
 //! Features: `alloc` (owned buffers allocated once: [`WorldBuffers::with_capacity`]),
-//! `std` (adds VTK output in [`vtk`]).
+//! `std` (adds VTK output in [`vtk`]), `parallel` (std; the step on
+//! [`WorldConfig::threads`] threads, bit-identical for any count: see [`gather`]).
 #![no_std]
 #![warn(missing_docs)]
 
@@ -28,6 +29,7 @@ pub mod contact;
 pub mod detect;
 pub mod diagnostics;
 pub mod error;
+pub mod gather;
 pub mod geometry;
 pub mod integrate;
 pub mod material;

@@ -102,6 +102,12 @@ fn borrowed_storage_runs_like_owned() {
         wall_pairs_scratch: &mut walls2,
         geometry_bodies: &mut bodies,
         shapes: &mut shapes,
+        bond_loads: &mut [],
+        pair_loads: &mut [],
+        bond_rows: &mut [],
+        bond_entries: &mut [],
+        pair_rows: &mut [],
+        pair_entries: &mut [],
     };
     let mut b = World::new(buffers, WorldConfig::default()).unwrap();
     let mut o = world(4, 3, WorldConfig::default());
@@ -148,6 +154,12 @@ fn borrowed_storage_runs_like_owned() {
         wall_pairs_scratch: &mut [],
         geometry_bodies: &mut [],
         shapes: &mut [],
+        bond_loads: &mut [],
+        pair_loads: &mut [],
+        bond_rows: &mut [],
+        bond_entries: &mut [],
+        pair_rows: &mut [],
+        pair_entries: &mut [],
     };
     assert!(matches!(World::new(bad, WorldConfig::default()), Err(Error::BufferMismatch { .. })));
 }

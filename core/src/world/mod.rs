@@ -19,6 +19,8 @@
 //! fails before anything moves; the stability check runs before stage 1).
 
 mod build;
+#[cfg(feature = "parallel")]
+mod parallel;
 mod snapshot;
 mod step;
 
@@ -31,6 +33,7 @@ use crate::contact::{ClumpRestitution, LawKind as ContactLawKind, MeshContacts, 
 use crate::detect::CellGrid;
 use crate::diagnostics::Diagnostics;
 use crate::error::{Error, Result, Store};
+use crate::gather::{Adjacency, BondLoad, PairLoad};
 use crate::geometry::{GeometryBody, ShapeEntry};
 use crate::integrate::Integrator;
 use crate::material::{Interaction, Material, PairProps, MAX_MATERIALS};
@@ -59,6 +62,11 @@ pub struct WorldConfig {
     pub mesh_contacts: MeshContacts,
     /// Contact law of every non-bonded contact (Hertz–Mindlin by default).
     pub contact_law: ContactLawKind,
+    /// Threads a step runs on: 1 (default) steps on the caller's thread; n > 1 on a pool of
+    /// n threads the world starts at creation, 0 on as many as the machine has cores. The
+    /// results are bit-identical for every count ([`crate::gather`]). Only with the feature
+    /// `parallel` and the gather buffers present; otherwise the step runs on one thread.
+    pub threads: usize,
 }
 
 impl Default for WorldConfig {
@@ -73,6 +81,7 @@ impl Default for WorldConfig {
             clump_restitution: ClumpRestitution::Spheres,
             mesh_contacts: MeshContacts::Merged,
             contact_law: ContactLawKind::HertzMindlin,
+            threads: 1,
         }
     }
 }
@@ -115,6 +124,21 @@ pub struct World<S: Storage> {
     /// Bonds whose stress reached their strength in the bond stage of this step.
     pending_breaks: HVec<(u32, FailureMode), 256>,
     pending_overflow: bool,
+    /// The parallel gather: per-item loads, each particle's bonds and contacts.
+    #[cfg_attr(not(feature = "parallel"), allow(dead_code))]
+    bond_loads: Buf<S, BondLoad>,
+    #[cfg_attr(not(feature = "parallel"), allow(dead_code))]
+    pair_loads: Buf<S, PairLoad>,
+    #[cfg_attr(not(feature = "parallel"), allow(dead_code))]
+    bond_rows: Adjacency<Buf<S, u32>>,
+    #[cfg_attr(not(feature = "parallel"), allow(dead_code))]
+    pair_rows: Adjacency<Buf<S, u32>>,
+    /// `bond_rows` / `pair_rows` no longer match the bonds / the Verlet list.
+    bond_rows_stale: bool,
+    pair_rows_stale: bool,
+    /// The threads of `config.threads` (none for one).
+    #[cfg(feature = "parallel")]
+    pool: Option<parallel::Pool>,
 }
 
 impl<S: Storage> World<S> {
@@ -134,6 +158,13 @@ impl<S: Storage> World<S> {
         if buffers.cell_entries.len() != np {
             return Err(Error::BufferMismatch { what: "cell_entries must have the particle capacity" });
         }
+        let gather = [buffers.bond_loads.len(), buffers.pair_loads.len(), buffers.bond_rows.len(), buffers.bond_entries.len(), buffers.pair_rows.len(), buffers.pair_entries.len()];
+        let full = [buffers.bonds.len(), buffers.pairs.len(), np + 1, 2 * buffers.bonds.len(), np + 1, 2 * buffers.pairs.len()];
+        if gather != [0; 6] && gather != full {
+            return Err(Error::BufferMismatch { what: "the gather buffers must be empty or sized for bonds, contacts and particles" });
+        }
+        #[cfg(feature = "parallel")]
+        let pool = if gather == full { parallel::Pool::new(config.threads)? } else { None };
         let default_props = PairProps { e_star: 0.0, g_star: 0.0, beta: 0.0, friction: 0.0, rolling_friction: 0.0 };
         Ok(World {
             config,
@@ -164,12 +195,22 @@ impl<S: Storage> World<S> {
             order_valid: true,
             pending_breaks: HVec::new(),
             pending_overflow: false,
+            bond_loads: buffers.bond_loads,
+            pair_loads: buffers.pair_loads,
+            bond_rows: Adjacency { starts: buffers.bond_rows, entries: buffers.bond_entries },
+            pair_rows: Adjacency { starts: buffers.pair_rows, entries: buffers.pair_entries },
+            bond_rows_stale: true,
+            pair_rows_stale: true,
+            #[cfg(feature = "parallel")]
+            pool,
         })
     }
 
     // --------------------------------------------------------------- internals
 
     fn structure_changed(&mut self) {
+        self.bond_rows_stale = true;
+        self.pair_rows_stale = true;
         self.lists_stale = true;
         self.walls_stale = true;
         self.stability = None;
@@ -188,6 +229,7 @@ impl<S: Storage> World<S> {
             return;
         }
         self.order_valid = true;
+        self.bond_rows_stale = true;
         let len = self.bonds.len();
         for k in 0..len {
             self.bond_order[k] = k as u32;

@@ -213,6 +213,7 @@ impl<S: Storage> World<S> {
         self.skin = state::get_f64(&mut r)?;
         self.r_max = state::get_f64(&mut r)?;
         self.order_valid = false;
+        self.pair_rows_stale = true;
         self.stability = None;
         Ok(())
     }

@@ -1,14 +1,17 @@
 //! The step pipeline and its stages (see the [module documentation](super)).
 
+use heapless::Vec as HVec;
+
 use crate::body::{Clump, Motion, Particle};
-use crate::bond::{self, breakage, kinematics, BondStatus, FailureMode, MAX_BOND_CLASSES};
-use crate::contact::{self, ClumpRestitution, ContactInput, MeshContacts, WallPair};
+use crate::bond::{self, breakage, kinematics, Bond, BondClass, BondStatus, FailureMode, MAX_BOND_CLASSES};
+use crate::contact::{self, ClumpRestitution, ContactInput, MeshContacts, Pair, WallPair};
 use crate::detect;
 use crate::diagnostics::Diagnostics;
 use crate::error::{Error, Result};
 use crate::geometry::{proximity, GeometryBody, Shape, ShapeEntry};
+use crate::gather::{BondLoad, PairLoad};
 use crate::integrate::{self, Integrator};
-use crate::material::PairProps;
+use crate::material::{PairProps, MAX_MATERIALS};
 use crate::math::{is_finite, rotation_vector, Vec3};
 use crate::storage::Storage;
 use crate::timestep;
@@ -58,9 +61,18 @@ impl<S: Storage> World<S> {
         self.detect()?;
         let mut d = self.diagnostics;
         d.broken_this_step = 0;
-        self.clear_forces();
-        self.bond_forces(&mut d);
-        self.contact_forces(dt, &mut d)?;
+        #[cfg(feature = "parallel")]
+        let on_pool = self.pool.is_some();
+        #[cfg(not(feature = "parallel"))]
+        let on_pool = false;
+        if on_pool {
+            #[cfg(feature = "parallel")]
+            self.forces_parallel(dt, &mut d)?;
+        } else {
+            self.clear_forces();
+            self.bond_forces(&mut d);
+            self.contact_forces(dt, &mut d)?;
+        }
         self.integrate(dt, &mut d);
         self.update_bonds(&mut d);
         self.finish_diagnostics(d, dt);
@@ -124,6 +136,7 @@ impl<S: Storage> World<S> {
                 &mut self.pairs,
                 &mut self.pairs_scratch,
             )?;
+            self.pair_rows_stale = true;
         }
         if walls_stale && !self.shapes.is_empty() {
             if let Err(e) = detect::rebuild_wall_pairs(
@@ -168,13 +181,14 @@ impl<S: Storage> World<S> {
     fn clear_forces(&mut self) {
         let g = self.config.gravity;
         for p in self.particles.as_mut_slice() {
-            p.force = p.external_force;
-            p.torque = p.external_torque;
-            p.damping = 0.0;
-            if p.motion != Motion::ClumpMember {
-                p.force += g * p.mass;
-            }
+            clear_particle(p, &g);
         }
+        self.clear_bodies();
+    }
+
+    /// The clumps' and geometry bodies' part of [`Self::clear_forces`].
+    pub(super) fn clear_bodies(&mut self) {
+        let g = self.config.gravity;
         for c in self.clumps.as_mut_slice() {
             c.force = g * c.mass;
             c.torque = Vec3::zeros();
@@ -189,50 +203,17 @@ impl<S: Storage> World<S> {
     fn bond_forces(&mut self, d: &mut Diagnostics) {
         let ps = self.particles.as_mut_slice();
         let classes = &self.classes;
-        let mut energy = 0.0;
-        let mut dissipated = 0.0;
-        let mut intact = 0u32;
-        let pending = &mut self.pending_breaks;
-        let overflow = &mut self.pending_overflow;
-        pending.clear();
-        *overflow = false;
+        let mut sums = BondSums::start(&mut self.pending_breaks, &mut self.pending_overflow);
         for (k, b) in self.bonds.as_mut_slice().iter_mut().enumerate() {
-            if !b.is_intact() {
+            let l = bond_load(b, ps, classes);
+            if !l.intact {
                 continue;
             }
-            intact += 1;
-            let (ia, ib) = (b.a as usize, b.b as usize);
-            let (pa, pb) = (&ps[ia], &ps[ib]);
-            let (def, r) = kinematics::deformation(b, &pa.position, &pa.orientation, &pb.position, &pb.orientation);
-            let class = &classes[b.class as usize];
-            let resp = bond::respond(class, &b.stiffness, &def, &mut b.history);
-            b.load = resp.load;
-            if class.can_break() {
-                if let Some(mode) = breakage::check(&breakage::stresses(&b.stiffness, &resp.load), &b.strength) {
-                    if pending.push((k as u32, mode)).is_err() {
-                        *overflow = true;
-                    }
-                }
-            }
-            energy += resp.strain_energy;
-            dissipated += resp.plastic_work;
-            // Loads on the particles: A gets +F_B (see LocalLoad), B gets −F_B.
-            let f = r * resp.load.force_b;
-            let ta = -(r * resp.load.moment_a);
-            let tb = -(r * resp.load.moment_b);
-            let iota = class.damping;
-            let pa = &mut ps[ia];
-            pa.force += f;
-            pa.torque += ta;
-            pa.damping = pa.damping.max(iota);
-            let pb = &mut ps[ib];
-            pb.force -= f;
-            pb.torque += tb;
-            pb.damping = pb.damping.max(iota);
+            sums.add(k, &l);
+            apply_bond(&mut ps[b.a as usize], &l, false);
+            apply_bond(&mut ps[b.b as usize], &l, true);
         }
-        d.bond_energy = energy;
-        d.dissipated_energy += dissipated;
-        d.bonds_intact = intact;
+        sums.finish(d);
     }
 
     /// Stage 3: contact forces. Each clump's contact stiffness first, then the contacts
@@ -251,7 +232,7 @@ impl<S: Storage> World<S> {
     /// contacts, by which they share the clump's mass (`inertial`), and, for body restitution,
     /// its summed spring force and deepest overlap (`Clump::contact_exponent`). Only clump
     /// members count.
-    fn clump_contact_stiffness(&mut self) {
+    pub(super) fn clump_contact_stiffness(&mut self) {
         if self.clumps.is_empty() {
             return;
         }
@@ -302,7 +283,7 @@ impl<S: Storage> World<S> {
 
     /// What every contact of a step reads from the configuration: density scale, clump
     /// restitution mode, contact law.
-    fn contact_settings(&self) -> (f64, ClumpRestitution, contact::LawKind) {
+    pub(super) fn contact_settings(&self) -> (f64, ClumpRestitution, contact::LawKind) {
         (self.config.density_scale, self.config.clump_restitution, self.config.contact_law)
     }
 
@@ -311,75 +292,21 @@ impl<S: Storage> World<S> {
         let (s, mode, law) = self.contact_settings();
         let ps = self.particles.as_mut_slice();
         let cs = self.clumps.as_slice();
-        let mut energy = 0.0;
-        let mut power = 0.0;
-        let mut touching = 0u32;
+        let mut sums = PairSums::default();
         for pair in self.pairs.as_mut_slice() {
-            let (i, j) = (pair.i as usize, pair.j as usize);
-            let (a, b) = (&ps[i], &ps[j]);
-            let delta = a.position - b.position;
-            let reach = a.radius + b.radius;
-            let dist2 = delta.norm_squared();
-            if dist2 >= reach * reach {
-                pair.touching = false;
-                pair.tangential = Vec3::zeros();
+            let l = pair_load(pair, ps, cs, &self.props, s, mode, law, dt);
+            if !l.touching {
                 continue;
             }
-            let dist = libm::sqrt(dist2);
-            let n = delta / dist;
-            let overlap = reach - dist;
-            let lever_i = a.radius - 0.5 * overlap;
-            let lever_j = b.radius - 0.5 * overlap;
-            let xc = b.position + n * lever_j;
-            let va = a.velocity + a.angular_velocity.cross(&(xc - a.position));
-            let vb = b.velocity + b.angular_velocity.cross(&(xc - b.position));
-            let props = &self.props[a.material as usize][b.material as usize];
-            let radius = a.radius * b.radius / reach;
-            // Only a clump member's mass depends on it (`inertial`).
-            let k_n = if a.motion == Motion::ClumpMember || b.motion == Motion::ClumpMember { contact::normal_stiffness(law, props, radius, overlap) } else { 0.0 };
-            let (ma, ia) = inertial(a, cs, s, k_n);
-            let (mb, ib) = inertial(b, cs, s, k_n);
-            if !ma.is_finite() && !mb.is_finite() {
-                // Two held bodies (a member of a held clump and a held particle or clump):
-                // neither responds, and their infinite masses would make the dashpot ∞·0.
-                pair.touching = false;
-                pair.tangential = Vec3::zeros();
-                continue;
-            }
-            let input = ContactInput {
-                normal: n,
-                overlap,
-                relative_velocity: va - vb,
-                relative_angular_velocity: a.angular_velocity - b.angular_velocity,
-                radius,
-                mass: harmonic(ma, mb),
-                inertia: harmonic(ia, ib),
-                lever_i,
-                lever_j,
-                dt,
-                body_exponent: body_exponent(a, cs, mode).or_else(|| body_exponent(b, cs, mode)),
-            };
-            let out = contact::evaluate(law, props, &input, &mut pair.tangential);
-            pair.touching = true;
-            touching += 1;
-            energy += out.elastic_energy;
-            power += out.dissipation;
-            let (pa_pos, pb_pos) = (a.position, b.position);
-            let pa = &mut ps[i];
-            pa.force += out.force;
-            pa.torque += (xc - pa_pos).cross(&out.force) + out.rolling_torque_i;
-            let pb = &mut ps[j];
-            pb.force -= out.force;
-            pb.torque += (xc - pb_pos).cross(&-out.force) + out.rolling_torque_j;
+            sums.add(&l);
+            apply_pair(&mut ps[pair.i as usize], &l, false);
+            apply_pair(&mut ps[pair.j as usize], &l, true);
         }
-        d.contact_energy = energy;
-        d.dissipated_energy += power * dt;
-        d.contacts = touching;
-        d.contact_candidates = self.pairs.len() as u32;
+        sums.finish(d, dt, self.pairs.len());
     }
 
     /// Stage 3b: particle–geometry contacts; reaction force and torque on each body.
-    fn geometry_contacts(&mut self, dt: f64, d: &mut Diagnostics) {
+    pub(super) fn geometry_contacts(&mut self, dt: f64, d: &mut Diagnostics) {
         let (s, mode, law) = self.contact_settings();
         let ps = self.particles.as_mut_slice();
         let cs = self.clumps.as_slice();
@@ -454,7 +381,7 @@ impl<S: Storage> World<S> {
     }
 
     /// Sum member forces into their clumps (force, and torque about the centre of mass).
-    fn gather_clump_forces(&mut self) {
+    pub(super) fn gather_clump_forces(&mut self) {
         let ps = self.particles.as_slice();
         for c in self.clumps.as_mut_slice() {
             let first = c.first_member as usize;
@@ -476,17 +403,18 @@ impl<S: Storage> World<S> {
     fn bond_damping(&mut self, dt: f64, d: &mut Diagnostics) -> Result<()> {
         let mut dissipated = 0.0;
         for (i, p) in self.particles.as_mut_slice().iter_mut().enumerate() {
-            if !(is_finite(&p.force) && is_finite(&p.torque)) {
-                return Err(Error::NonFiniteState { particle: i });
-            }
-            if p.damping > 0.0 && p.motion == Motion::Free {
-                let fd = damp(&p.force, &p.velocity, p.damping);
-                let td = damp(&p.torque, &p.angular_velocity, p.damping);
-                dissipated -= (fd.dot(&p.velocity) + td.dot(&p.angular_velocity)) * dt;
-                p.force += fd;
-                p.torque += td;
+            match damp_particle(p, dt) {
+                Err(()) => return Err(Error::NonFiniteState { particle: i }),
+                Ok(Some(w)) => dissipated -= w,
+                Ok(None) => {}
             }
         }
+        self.clump_damping(dt, dissipated, d);
+        Ok(())
+    }
+
+    /// The clumps' part of [`Self::bond_damping`], after the particles' `dissipated`.
+    pub(super) fn clump_damping(&mut self, dt: f64, mut dissipated: f64, d: &mut Diagnostics) {
         let ps = self.particles.as_slice();
         for c in self.clumps.as_mut_slice() {
             let first = c.first_member as usize;
@@ -500,18 +428,23 @@ impl<S: Storage> World<S> {
             }
         }
         d.dissipated_energy += dissipated;
-        Ok(())
     }
 
     /// Stage 4: advance particles, clumps (and their members) and geometry.
     fn integrate(&mut self, dt: f64, d: &mut Diagnostics) {
         let s = self.config.density_scale;
         let scheme = self.config.integrator;
-        let e1 = integrate::particles(self.particles.as_mut_slice(), dt, s, scheme);
+        #[cfg(feature = "parallel")]
+        let e1 = match self.pool {
+            Some(_) => self.integrate_particles_parallel(dt),
+            None => integrate::particles(self.particles.as_mut_slice(), dt, s, scheme).kinetic,
+        };
+        #[cfg(not(feature = "parallel"))]
+        let e1 = integrate::particles(self.particles.as_mut_slice(), dt, s, scheme).kinetic;
         let e2 = integrate::clumps(self.clumps.as_mut_slice(), dt, s, scheme);
         integrate::place_members(self.clumps.as_slice(), self.particles.as_mut_slice());
         integrate::geometry(self.bodies.as_mut_slice(), dt);
-        d.kinetic_energy = e1.kinetic + e2.kinetic;
+        d.kinetic_energy = e1 + e2.kinetic;
     }
 
     /// Stage 5: break bonds whose stress of this step reached their strength (found by
@@ -570,6 +503,221 @@ impl<S: Storage> World<S> {
         d.time += dt;
         self.diagnostics = d;
     }
+}
+
+/// Start a particle's force sums with its external loads and weight (unscaled mass).
+#[inline]
+pub(super) fn clear_particle(p: &mut Particle, g: &Vec3) {
+    p.force = p.external_force;
+    p.torque = p.external_torque;
+    p.damping = 0.0;
+    if p.motion != Motion::ClumpMember {
+        p.force += g * p.mass;
+    }
+}
+
+/// One bond of stage 2: deformation, law, breakage check, and the loads on its particles
+/// (`intact` false, nothing else set, for a broken bond).
+#[inline]
+pub(super) fn bond_load(b: &mut Bond, ps: &[Particle], classes: &[BondClass]) -> BondLoad {
+    if !b.is_intact() {
+        return BondLoad::EMPTY;
+    }
+    let (pa, pb) = (&ps[b.a as usize], &ps[b.b as usize]);
+    let (def, r) = kinematics::deformation(b, &pa.position, &pa.orientation, &pb.position, &pb.orientation);
+    let class = &classes[b.class as usize];
+    let resp = bond::respond(class, &b.stiffness, &def, &mut b.history);
+    b.load = resp.load;
+    let breaks = if class.can_break() { breakage::check(&breakage::stresses(&b.stiffness, &resp.load), &b.strength) } else { None };
+    // Loads on the particles: A gets +F_B (see LocalLoad), B gets −F_B.
+    BondLoad {
+        force: r * resp.load.force_b,
+        torque_a: -(r * resp.load.moment_a),
+        torque_b: -(r * resp.load.moment_b),
+        strain_energy: resp.strain_energy,
+        plastic_work: resp.plastic_work,
+        iota: class.damping,
+        intact: true,
+        breaks,
+    }
+}
+
+/// Add bond loads `l` to end A (`side_b` false) or B.
+#[inline]
+pub(super) fn apply_bond(p: &mut Particle, l: &BondLoad, side_b: bool) {
+    if side_b {
+        p.force -= l.force;
+        p.torque += l.torque_b;
+    } else {
+        p.force += l.force;
+        p.torque += l.torque_a;
+    }
+    p.damping = p.damping.max(l.iota);
+}
+
+/// Stage 2's sums over the intact bonds, taken in bond order, and its pending breaks.
+pub(super) struct BondSums<'a> {
+    energy: f64,
+    dissipated: f64,
+    intact: u32,
+    pending: &'a mut HVec<(u32, FailureMode), 256>,
+    overflow: &'a mut bool,
+}
+
+impl<'a> BondSums<'a> {
+    pub(super) fn start(pending: &'a mut HVec<(u32, FailureMode), 256>, overflow: &'a mut bool) -> Self {
+        pending.clear();
+        *overflow = false;
+        BondSums { energy: 0.0, dissipated: 0.0, intact: 0, pending, overflow }
+    }
+
+    /// Count bond `k` (skipped unless intact).
+    #[inline]
+    pub(super) fn add(&mut self, k: usize, l: &BondLoad) {
+        if !l.intact {
+            return;
+        }
+        self.intact += 1;
+        if let Some(mode) = l.breaks {
+            if self.pending.push((k as u32, mode)).is_err() {
+                *self.overflow = true;
+            }
+        }
+        self.energy += l.strain_energy;
+        self.dissipated += l.plastic_work;
+    }
+
+    pub(super) fn finish(self, d: &mut Diagnostics) {
+        d.bond_energy = self.energy;
+        d.dissipated_energy += self.dissipated;
+        d.bonds_intact = self.intact;
+    }
+}
+
+/// One pair of stage 3a: the contact law between its particles, and the loads on them
+/// (`touching` false, nothing else set, when they do not touch or neither responds).
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub(super) fn pair_load(
+    pair: &mut Pair,
+    ps: &[Particle],
+    cs: &[Clump],
+    props: &[[PairProps; MAX_MATERIALS]; MAX_MATERIALS],
+    s: f64,
+    mode: ClumpRestitution,
+    law: contact::LawKind,
+    dt: f64,
+) -> PairLoad {
+    let (a, b) = (&ps[pair.i as usize], &ps[pair.j as usize]);
+    let delta = a.position - b.position;
+    let reach = a.radius + b.radius;
+    let dist2 = delta.norm_squared();
+    if dist2 >= reach * reach {
+        pair.touching = false;
+        pair.tangential = Vec3::zeros();
+        return PairLoad::EMPTY;
+    }
+    let dist = libm::sqrt(dist2);
+    let n = delta / dist;
+    let overlap = reach - dist;
+    let lever_i = a.radius - 0.5 * overlap;
+    let lever_j = b.radius - 0.5 * overlap;
+    let xc = b.position + n * lever_j;
+    let va = a.velocity + a.angular_velocity.cross(&(xc - a.position));
+    let vb = b.velocity + b.angular_velocity.cross(&(xc - b.position));
+    let props = &props[a.material as usize][b.material as usize];
+    let radius = a.radius * b.radius / reach;
+    // Only a clump member's mass depends on it (`inertial`).
+    let k_n = if a.motion == Motion::ClumpMember || b.motion == Motion::ClumpMember { contact::normal_stiffness(law, props, radius, overlap) } else { 0.0 };
+    let (ma, ia) = inertial(a, cs, s, k_n);
+    let (mb, ib) = inertial(b, cs, s, k_n);
+    if !ma.is_finite() && !mb.is_finite() {
+        // Two held bodies (a member of a held clump and a held particle or clump):
+        // neither responds, and their infinite masses would make the dashpot ∞·0.
+        pair.touching = false;
+        pair.tangential = Vec3::zeros();
+        return PairLoad::EMPTY;
+    }
+    let input = ContactInput {
+        normal: n,
+        overlap,
+        relative_velocity: va - vb,
+        relative_angular_velocity: a.angular_velocity - b.angular_velocity,
+        radius,
+        mass: harmonic(ma, mb),
+        inertia: harmonic(ia, ib),
+        lever_i,
+        lever_j,
+        dt,
+        body_exponent: body_exponent(a, cs, mode).or_else(|| body_exponent(b, cs, mode)),
+    };
+    let out = contact::evaluate(law, props, &input, &mut pair.tangential);
+    pair.touching = true;
+    PairLoad {
+        force: out.force,
+        torque_i: (xc - a.position).cross(&out.force) + out.rolling_torque_i,
+        torque_j: (xc - b.position).cross(&-out.force) + out.rolling_torque_j,
+        elastic_energy: out.elastic_energy,
+        dissipation: out.dissipation,
+        touching: true,
+    }
+}
+
+/// Add contact loads `l` to particle i (`side_j` false) or j.
+#[inline]
+pub(super) fn apply_pair(p: &mut Particle, l: &PairLoad, side_j: bool) {
+    if side_j {
+        p.force -= l.force;
+        p.torque += l.torque_j;
+    } else {
+        p.force += l.force;
+        p.torque += l.torque_i;
+    }
+}
+
+/// Stage 3a's sums over the touching pairs, in pair order.
+#[derive(Default)]
+pub(super) struct PairSums {
+    energy: f64,
+    power: f64,
+    touching: u32,
+}
+
+impl PairSums {
+    #[inline]
+    pub(super) fn add(&mut self, l: &PairLoad) {
+        if l.touching {
+            self.touching += 1;
+            self.energy += l.elastic_energy;
+            self.power += l.dissipation;
+        }
+    }
+
+    pub(super) fn finish(self, d: &mut Diagnostics, dt: f64, candidates: usize) {
+        d.contact_energy = self.energy;
+        d.dissipated_energy += self.power * dt;
+        d.contacts = self.touching;
+        d.contact_candidates = candidates as u32;
+    }
+}
+
+/// One particle's part of the damping of E.45–E.46 ([`World::bond_damping`]): Err for a
+/// non-finite force or torque, else the work term it subtracts from the dissipated energy
+/// when damped.
+#[inline]
+pub(super) fn damp_particle(p: &mut Particle, dt: f64) -> core::result::Result<Option<f64>, ()> {
+    if !(is_finite(&p.force) && is_finite(&p.torque)) {
+        return Err(());
+    }
+    if p.damping > 0.0 && p.motion == Motion::Free {
+        let fd = damp(&p.force, &p.velocity, p.damping);
+        let td = damp(&p.torque, &p.angular_velocity, p.damping);
+        let w = (fd.dot(&p.velocity) + td.dot(&p.angular_velocity)) * dt;
+        p.force += fd;
+        p.torque += td;
+        return Ok(Some(w));
+    }
+    Ok(None)
 }
 
 /// Non-viscous damping of E.45/E.46: −ι |F_k| sign(v_k) per component.

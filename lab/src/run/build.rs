@@ -135,6 +135,7 @@ fn build_with(s: &Scenario, cap: &Capacity) -> Result<Built> {
         clump_restitution: n.clump_restitution.core(),
         mesh_contacts: n.mesh_contacts.core(),
         contact_law: ContactLawKind::HertzMindlin,
+        threads: 1,
     };
     let mut w = World::new(WorldBuffers::with_capacity(cap), config)?;
     let mut names = Names {
