@@ -12,15 +12,16 @@ use crate::error::{Error, Result, Store};
 
 /// A family of buffer types: given an element type, the buffer that holds it.
 pub trait Storage {
-    /// The buffer holding elements of type `T`.
-    type Buf<T: Copy + 'static>: Deref<Target = [T]> + DerefMut;
+    /// The buffer holding elements of type `T` (plain data, so a world can be stepped by
+    /// the threads of the feature `parallel`).
+    type Buf<T: Copy + Send + Sync + 'static>: Deref<Target = [T]> + DerefMut + Send + Sync;
 }
 
 /// Storage made of slices borrowed from the caller for `'a`.
 pub struct Borrowed<'a>(PhantomData<&'a mut ()>);
 
 impl<'a> Storage for Borrowed<'a> {
-    type Buf<T: Copy + 'static> = &'a mut [T];
+    type Buf<T: Copy + Send + Sync + 'static> = &'a mut [T];
 }
 
 /// Storage made of boxed slices, allocated once at creation (feature `alloc`).
@@ -29,7 +30,7 @@ pub struct Owned;
 
 #[cfg(feature = "alloc")]
 impl Storage for Owned {
-    type Buf<T: Copy + 'static> = alloc::boxed::Box<[T]>;
+    type Buf<T: Copy + Send + Sync + 'static> = alloc::boxed::Box<[T]>;
 }
 
 /// A vector of fixed capacity over a caller-provided buffer. Pushing past the capacity

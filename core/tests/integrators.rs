@@ -102,12 +102,13 @@ fn borrowed_storage_runs_like_owned() {
         wall_pairs_scratch: &mut walls2,
         geometry_bodies: &mut bodies,
         shapes: &mut shapes,
-        bond_loads: &mut [],
-        pair_loads: &mut [],
-        bond_rows: &mut [],
-        bond_entries: &mut [],
-        pair_rows: &mut [],
-        pair_entries: &mut [],
+        // The gather buffers sized (they serve only with the feature `parallel`).
+        bond_loads: &mut [maizedem_core::gather::BondLoad::EMPTY; 3],
+        pair_loads: &mut [maizedem_core::gather::PairLoad::EMPTY; 16],
+        bond_rows: &mut [0u32; 5],
+        bond_entries: &mut [0u32; 6],
+        pair_rows: &mut [0u32; 5],
+        pair_entries: &mut [0u32; 32],
     };
     let mut b = World::new(buffers, WorldConfig::default()).unwrap();
     let mut o = world(4, 3, WorldConfig::default());

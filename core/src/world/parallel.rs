@@ -34,26 +34,32 @@ impl Pool {
             .map_err(|_| Error::InvalidParameter { name: "threads", value: threads as f64 })
     }
 
-    /// `f(k, &mut a[k], &mut b[k])` for every k (a and b of one length), in parallel.
+    /// `f(k, &mut a[k], &mut b[k])` for every k (a and b of one length), in parallel; called
+    /// inside `self.0.install`, so on this pool.
     fn zip<A: Send, B: Send>(&self, a: &mut [A], b: &mut [B], f: impl Fn(usize, &mut A, &mut B) + Sync) {
-        self.0.install(|| a.par_iter_mut().zip(b.par_iter_mut()).enumerate().with_min_len(MIN_LEN).for_each(|(k, (x, y))| f(k, x, y)));
+        a.par_iter_mut().zip(b.par_iter_mut()).enumerate().with_min_len(MIN_LEN).for_each(|(k, (x, y))| f(k, x, y));
     }
 }
 
 impl<S: Storage> World<S> {
-    /// Stages 2 and 3 on the pool (the one-thread order of every sum kept; see the module).
-    pub(super) fn forces_parallel(&mut self, dt: f64, d: &mut Diagnostics) -> Result<()> {
-        let pool = self.pool.take().expect("forces_parallel needs the pool");
-        let r = self.forces_on(&pool, dt, d);
+    /// Stages 2 to 4 on the pool (the one-thread order of every sum kept; see the module),
+    /// all in one hand-over to the pool: its threads share each stage's items.
+    pub(super) fn stages_parallel(&mut self, dt: f64, d: &mut Diagnostics) -> Result<()> {
+        let pool = self.pool.take().expect("stages_parallel needs the pool");
+        let r = pool.0.install(|| {
+            self.forces_on(&pool, dt, d)?;
+            let ke = self.integrate_particles_on(&pool, dt);
+            self.integrate_bodies(dt, d, ke);
+            Ok(())
+        });
         self.pool = Some(pool);
         r
     }
 
-    /// Stage 4's particles on the pool; returns their kinetic energy (summed in particle order).
-    pub(super) fn integrate_particles_parallel(&mut self, dt: f64) -> f64 {
+    /// Stage 4's particles; returns their kinetic energy (summed in particle order).
+    fn integrate_particles_on(&mut self, pool: &Pool, dt: f64) -> f64 {
         let (s, scheme) = (self.config.density_scale, self.config.integrator);
         let n = self.particles.len();
-        let pool = self.pool.as_ref().expect("integrate_particles_parallel needs the pool");
         pool.zip(self.particles.as_mut_slice(), &mut self.particle_scratch[..n], |_, p, e| {
             e[0] = integrate::particle(p, dt, s, scheme).unwrap_or(0.0);
         });

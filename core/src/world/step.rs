@@ -67,13 +67,13 @@ impl<S: Storage> World<S> {
         let on_pool = false;
         if on_pool {
             #[cfg(feature = "parallel")]
-            self.forces_parallel(dt, &mut d)?;
+            self.stages_parallel(dt, &mut d)?;
         } else {
             self.clear_forces();
             self.bond_forces(&mut d);
             self.contact_forces(dt, &mut d)?;
+            self.integrate(dt, &mut d);
         }
-        self.integrate(dt, &mut d);
         self.update_bonds(&mut d);
         self.finish_diagnostics(d, dt);
         Ok(())
@@ -432,19 +432,19 @@ impl<S: Storage> World<S> {
 
     /// Stage 4: advance particles, clumps (and their members) and geometry.
     fn integrate(&mut self, dt: f64, d: &mut Diagnostics) {
+        let e = integrate::particles(self.particles.as_mut_slice(), dt, self.config.density_scale, self.config.integrator);
+        self.integrate_bodies(dt, d, e.kinetic);
+    }
+
+    /// Stage 4 after the particles (whose kinetic energy is `particles_ke`): clumps, their
+    /// members, geometry.
+    pub(super) fn integrate_bodies(&mut self, dt: f64, d: &mut Diagnostics, particles_ke: f64) {
         let s = self.config.density_scale;
         let scheme = self.config.integrator;
-        #[cfg(feature = "parallel")]
-        let e1 = match self.pool {
-            Some(_) => self.integrate_particles_parallel(dt),
-            None => integrate::particles(self.particles.as_mut_slice(), dt, s, scheme).kinetic,
-        };
-        #[cfg(not(feature = "parallel"))]
-        let e1 = integrate::particles(self.particles.as_mut_slice(), dt, s, scheme).kinetic;
         let e2 = integrate::clumps(self.clumps.as_mut_slice(), dt, s, scheme);
         integrate::place_members(self.clumps.as_slice(), self.particles.as_mut_slice());
         integrate::geometry(self.bodies.as_mut_slice(), dt);
-        d.kinetic_energy = e1 + e2.kinetic;
+        d.kinetic_energy = particles_ke + e2.kinetic;
     }
 
     /// Stage 5: break bonds whose stress of this step reached their strength (found by
@@ -545,14 +545,19 @@ pub(super) fn bond_load(b: &mut Bond, ps: &[Particle], classes: &[BondClass]) ->
 /// Add bond loads `l` to end A (`side_b` false) or B.
 #[inline]
 pub(super) fn apply_bond(p: &mut Particle, l: &BondLoad, side_b: bool) {
-    if side_b {
-        p.force -= l.force;
-        p.torque += l.torque_b;
-    } else {
-        p.force += l.force;
-        p.torque += l.torque_a;
-    }
+    add_end_load(p, &l.force, if side_b { &l.torque_b } else { &l.torque_a }, side_b);
     p.damping = p.damping.max(l.iota);
+}
+
+/// `force` (its negative on the `second` end) and `torque` onto `p`.
+#[inline]
+fn add_end_load(p: &mut Particle, force: &Vec3, torque: &Vec3, second: bool) {
+    if second {
+        p.force -= force;
+    } else {
+        p.force += force;
+    }
+    p.torque += torque;
 }
 
 /// Stage 2's sums over the intact bonds, taken in bond order, and its pending breaks.
@@ -666,13 +671,7 @@ pub(super) fn pair_load(
 /// Add contact loads `l` to particle i (`side_j` false) or j.
 #[inline]
 pub(super) fn apply_pair(p: &mut Particle, l: &PairLoad, side_j: bool) {
-    if side_j {
-        p.force -= l.force;
-        p.torque += l.torque_j;
-    } else {
-        p.force += l.force;
-        p.torque += l.torque_i;
-    }
+    add_end_load(p, &l.force, if side_j { &l.torque_j } else { &l.torque_i }, side_j);
 }
 
 /// Stage 3a's sums over the touching pairs, in pair order.
