@@ -13,6 +13,9 @@ cargo build -p maizedem-core
 step "Rust tests (all crates)"
 cargo test --workspace
 
+step "core on 1, 2, 3 threads gives the same bits (feature parallel)"
+cargo test -p maizedem-core --features parallel --test parallel
+
 step "benchmark example still builds"
 cargo build --release -p maizedem-core --features std --example bench_stalk
 
