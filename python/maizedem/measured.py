@@ -94,3 +94,25 @@ def metrics_table():
             cr = ec[f"{key}_{orient}_mean"]
             t[("EC", f"bounce_{sheet}_{orient}", "mm")] = {0: (drop_mm * cr * cr, f"4.2.6: CR = {cr} (h = CR² H)")}
     return t
+
+
+def spread(experiment, quantity, p):
+    """The measured spread of one metric where data/measurements.toml gives one, as
+    {lo, hi, kind}: the 95 % confidence interval of the mean (the thesis's "±", Eq. 3.7) for
+    ED and EC (EC's is on the CR, carried to the bounce h = CR² H), the quoted range over the
+    20 stalks for CB (4.2.4); None elsewhere. The per-internode SC, LC, TB and DC values have
+    none: the thesis prints their CIs only in figures (4.2.1-4.2.5), and the fits' R² is not
+    a spread of the measurement."""
+    if experiment == "ED" and quantity == "F_detach":
+        m, ci = MEAS["ED"]["pooled_mean_N"], MEAS["ED"]["pooled_ci95_N"]
+        return {"lo": m - ci, "hi": m + ci, "kind": "95 % CI of the mean (4.2.6, pooled)"}
+    if experiment == "EC" and quantity.startswith("bounce_"):
+        _, sheet, orient = quantity.split("_")
+        key = {"steel": "steel", "polyethylene": "PE"}[sheet]
+        cr, ci = MEAS["EC"][f"{key}_{orient}_mean"], MEAS["EC"][f"{key}_{orient}_ci95"]
+        h = float(APPARATUS["EC"]["drop_height_mm"])
+        return {"lo": h * (cr - ci) ** 2, "hi": h * (cr + ci) ** 2, "kind": "95 % CI of the mean CR (4.2.6), as h = CR² H"}
+    if experiment == "CB" and quantity in ("F_max", "DoP"):
+        lo, hi = MEAS["CB"]["F_max_vs_d_e1"]["quoted_range_N"] if quantity == "F_max" else MEAS["CB"]["DoP_vs_d_e1"]["quoted_range_mm"]
+        return {"lo": float(lo), "hi": float(hi), "kind": "range over the 20 stalks (4.2.4)"}
+    return None

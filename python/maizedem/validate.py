@@ -32,12 +32,107 @@ KAPPA_END = {e: float(measured.APPARATUS[e]["kappa_end"]) for e in ("SC", "LC")}
 STROKE_TB_M = measured.APPARATUS["TB"]["stroke_mm"] / 1000.0
 
 
+EXPERIMENTS = ("SC", "LC", "TB", "DC", "CB", "ED", "EC")
+ROLES = ("held_out", "fitted")
+
+
+class MissingFitDeclaration(ValueError):
+    """A parameter set file without `[fit] fitted_on`: its metrics cannot be told fitted or
+    held out, and a missing declaration must not pass calibration off as validation."""
+
+
+def fit_declaration(set_name, path=None):
+    """What parameter set `set_name` was fitted on, read from its file's `[fit]` table:
+    `fitted_on` (experiments; required, [] for a set fitted on none), `fitted_internodes`
+    (per experiment, where only some internodes were fitted; absent = every one), `seeds`
+    (the seeds of the fit; default [0] for a set fitted on something, [] otherwise) and
+    `fitted_on_source`. Raises MissingFitDeclaration naming the file and the key."""
+    path = pathlib.Path(path) if path else measured.DATA / "parameters" / f"{set_name}.toml"
+    with open(path, "rb") as f:
+        fit = tomllib.load(f).get("fit", {})
+    if "fitted_on" not in fit:
+        raise MissingFitDeclaration(
+            f"{path}: no `[fit] fitted_on` (the experiments this set was fitted on; [] for none), so its metrics "
+            "cannot be told fitted or held out")
+    exps = list(fit["fitted_on"])
+    bad = [e for e in exps if e not in EXPERIMENTS]
+    if bad or len(set(exps)) != len(exps):
+        raise ValueError(f"{path}: [fit] fitted_on {exps}: each one of {', '.join(EXPERIMENTS)}, once")
+    internodes = {e: sorted(int(p) for p in ps) for e, ps in fit.get("fitted_internodes", {}).items()}
+    if set(internodes) - set(exps):
+        raise ValueError(f"{path}: [fit] fitted_internodes names {sorted(set(internodes) - set(exps))}, not in fitted_on")
+    seeds = sorted(int(k) for k in fit.get("seeds", [0] if exps else []))
+    return {"file": str(path), "fitted_on": exps, "fitted_internodes": internodes, "seeds": seeds,
+            "source": fit.get("fitted_on_source", "")}
+
+
+def role_of(metric, decl):
+    """"fitted" if the set was fitted on this metric's experiment (at its internode), else
+    "held_out"."""
+    e = metric["experiment"]
+    if e not in decl["fitted_on"]:
+        return "held_out"
+    ps = decl["fitted_internodes"].get(e)
+    return "held_out" if ps is not None and metric["internode"] not in ps else "fitted"
+
+
 def fitted_seeds(set_name):
-    """The seeds a parameter set's fit ran at: its `[fit] seeds` (a seed-mean fit), else 0 for
-    a fitted set; none for a set that was not fitted here (reference, calibrated-thesis)."""
-    path = measured.DATA / "parameters" / f"{set_name}.toml"
-    fit = measured.load(f"parameters/{set_name}.toml").get("fit") if path.exists() else None
-    return set(fit.get("seeds", [0])) if fit else set()
+    """The seeds a parameter set's fit ran at (`[fit] seeds`; [0] by default for a set fitted
+    on something; none for a set fitted on nothing)."""
+    return set(fit_declaration(set_name)["seeds"])
+
+
+# A run of a quasi-static test (3.5) is flagged when its kinetic energy exceeds this share of
+# the tool's work (the `quasi_static_index` probe, KE / W) at the end of its feature window.
+QUASI_STATIC_LIMIT = 0.05
+QUASI_STATIC_EXPERIMENTS = ("SC", "LC", "TB", "CB")
+
+
+def quasi_static(exp, p, run):
+    """{index, ok} of a run of a quasi-static test: the probe `quasi_static_index` (KE / tool
+    work) at the end of the window its features read (SC, LC: κ = 0.75 after the preload;
+    TB: the 30 mm stroke; CB: the whole run, interpolated in the tool's travel), ok when it is
+    at most QUASI_STATIC_LIMIT; None for the other tests or a run without the probe."""
+    c = run["curves"]
+    q = c.get("quasi_static_index")
+    if exp not in QUASI_STATIC_EXPERIMENTS or q is None or len(q) == 0:
+        return None
+    q = np.asarray(q, dtype=float)
+    if exp == "CB":
+        val = float(q[-1])
+    else:
+        end = KAPPA_END[exp] * measured.virtual_diameter_mm(p) * 1e-3 if exp in ("SC", "LC") else STROKE_TB_M
+        s0, m = after_preload(c["tool_displacement"], c["tool_force"], PRELOAD[exp])
+        if s0 is None:
+            return None
+        ss, qq = s0[m], q[m]
+        val = float(np.interp(end, ss, qq)) if ss[-1] >= end else float(qq[-1])
+    if not math.isfinite(val):
+        return None
+    return {"index": val, "ok": bool(val <= QUASI_STATIC_LIMIT)}
+
+
+def score(metrics):
+    """{n, within_15pct, within_30pct} of a list of metrics."""
+    return {"n": len(metrics), "within_15pct": sum(abs(m["rel_error"]) <= 0.15 for m in metrics),
+            "within_30pct": sum(abs(m["rel_error"]) <= 0.30 for m in metrics)}
+
+
+def split_score(metrics):
+    """The combined score with the held-out and the fitted ones beside it."""
+    return {**score(metrics), **{r: score([m for m in metrics if m["role"] == r]) for r in ROLES}}
+
+
+def summarise(metrics, decl, seed):
+    """report.json's `summary`: the held-out and the fitted score apart (the combined n,
+    within_15pct, within_30pct kept for readers of the old report), whether the report's seed
+    is one the set was fitted at, and how many metrics come from runs that were not
+    quasi-static."""
+    flagged = [m for m in metrics if m.get("quasi_static") and not m["quasi_static"]["ok"]]
+    return {**split_score(metrics), "seed": seed, "fit_seeds": decl["seeds"], "seed_used_in_fit": seed in decl["seeds"],
+            "fitted_on": decl["fitted_on"], "fitted_internodes": decl["fitted_internodes"],
+            "fit_declaration": decl["file"], "fit_declaration_source": decl["source"],
+            "not_quasi_static": len(flagged), "quasi_static_limit": QUASI_STATIC_LIMIT}
 
 
 def run_specs(experiments, internodes, set_name, resolution, seed=0):
@@ -201,16 +296,23 @@ def features(exp, p, run):
     return out
 
 
-def compare(e, p, run, table):
-    """Metrics of one run: its features next to the measured values of the same quantity."""
+def compare(e, p, run, table, decl=None):
+    """Metrics of one run: its features next to the measured values of the same quantity,
+    each with its `role` (fitted or held out by the set's declaration `decl`, see
+    fit_declaration), the measured `spread` where one is given and the run's `quasi_static`
+    {index, ok} (None for the dynamic tests)."""
     out = []
+    qs = quasi_static(e, p, run)
     for (q, unit), sim in features(e, p, run).items():
         meas = table.get((e, q, unit), {}).get(p)
         if meas is None or sim is None or not math.isfinite(sim):
             continue
         v, src = meas
         out.append({"experiment": e, "internode": p, "quantity": q, "unit": unit, "measured": v,
-                    "simulated": sim, "rel_error": (sim - v) / v, "source": src})
+                    "simulated": sim, "rel_error": (sim - v) / v, "source": src,
+                    "spread": measured.spread(e, q, p), "quasi_static": qs})
+        if decl is not None:
+            out[-1]["role"] = role_of(out[-1], decl)
     return out
 
 
@@ -250,31 +352,85 @@ def plots(out, runs, table, metrics):
         fig.tight_layout()
         fig.savefig(out / f"{exp}_force_displacement.png", dpi=110)
         plt.close(fig)
-    # Per-internode bars: simulated vs measured, for every per-internode quantity.
-    per_p = {}
+    bars(out, metrics, plt)
+
+
+HELD_OUT_HATCH = "//"
+
+
+def bars(out, metrics, plt=None):
+    """per_internode_bars.png: measured and simulated, one panel per per-internode quantity
+    and one for the plant-level tests (simulated / measured, so their units share an axis);
+    the measured spread as error bars where data/measurements.toml gives one
+    (measured.spread), held-out simulated bars hatched, fitted ones plain."""
+    if plt is None:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    from matplotlib.patches import Patch
+
+    per_p, plant = {}, []
     for m in metrics:
         if m["internode"]:
             per_p.setdefault((m["experiment"], m["quantity"], m["unit"]), []).append(m)
-    if per_p:
-        keys = sorted(per_p)
-        fig, axes = plt.subplots(len(keys), 1, figsize=(7, 2.2 * len(keys)), squeeze=False)
-        for ax, k in zip(axes[:, 0], keys):
-            ms = sorted(per_p[k], key=lambda m: m["internode"])
-            ps = np.array([m["internode"] for m in ms])
-            ax.bar(ps - 0.2, [m["measured"] for m in ms], 0.4, label="measured")
-            ax.bar(ps + 0.2, [m["simulated"] for m in ms], 0.4, label="simulated")
-            ax.set_ylabel(f"{k[0]} {k[1]} [{k[2]}]", fontsize=7)
-            ax.set_xticks(range(1, 11))
-            ax.legend(fontsize=6)
-        axes[-1, 0].set_xlabel("internode p")
-        fig.tight_layout()
-        fig.savefig(out / "per_internode_bars.png", dpi=100)
-        plt.close(fig)
+        else:
+            plant.append(m)
+    keys = sorted(per_p)
+    if not keys and not plant:
+        return
+    n_ax = len(keys) + bool(plant)
+    fig, axes = plt.subplots(n_ax, 1, figsize=(7, 2.2 * n_ax + 0.4), squeeze=False)
+    c_meas, c_sim = "tab:blue", "tab:orange"
+
+    def draw(ax, xs, ms, meas, sim, err):
+        ax.bar(xs - 0.2, meas, 0.4, color=c_meas, yerr=err, capsize=2, error_kw={"lw": 0.8})
+        for x, m, v in zip(xs, ms, sim):
+            held = m.get("role") == "held_out"
+            ax.bar(x + 0.2, v, 0.4, color=c_sim, hatch=HELD_OUT_HATCH if held else None,
+                   edgecolor="k" if held else c_sim, lw=0.5)
+
+    def yerr(ms, scale=None):
+        lo, hi = [], []
+        for k, m in enumerate(ms):
+            sp = m.get("spread")
+            f = scale[k] if scale is not None else 1.0
+            lo.append(max(0.0, (m["measured"] - sp["lo"]) * f) if sp else 0.0)
+            hi.append(max(0.0, (sp["hi"] - m["measured"]) * f) if sp else 0.0)
+        return np.array([lo, hi]) if any(m.get("spread") for m in ms) else None
+
+    for ax, k in zip(axes[:, 0], keys):
+        ms = sorted(per_p[k], key=lambda m: m["internode"])
+        xs = np.array([m["internode"] for m in ms], dtype=float)
+        draw(ax, xs, ms, [m["measured"] for m in ms], [m["simulated"] for m in ms], yerr(ms))
+        ax.set_ylabel(f"{k[0]} {k[1]} [{k[2]}]", fontsize=7)
+        ax.set_xticks(range(1, 11))
+        ax.tick_params(labelsize=7)
+    if plant:
+        ax = axes[-1, 0]
+        ms = sorted(plant, key=lambda m: (m["experiment"], m["quantity"]))
+        xs = np.arange(len(ms), dtype=float)
+        inv = [1.0 / m["measured"] for m in ms]
+        draw(ax, xs, ms, [1.0] * len(ms), [m["simulated"] / m["measured"] for m in ms], yerr(ms, inv))
+        ax.set_xticks(xs)
+        ax.set_xticklabels([f"{m['experiment']} {m['quantity'].replace('bounce_', '')}" for m in ms], fontsize=6, rotation=20)
+        ax.set_ylabel("simulated / measured", fontsize=7)
+        ax.tick_params(axis="y", labelsize=7)
+    if keys:
+        axes[len(keys) - 1, 0].set_xlabel("internode p", fontsize=8)
+    handles = [Patch(color=c_meas, label="measured (error bar: CI95 or range, where printed)"),
+               Patch(facecolor=c_sim, edgecolor=c_sim, label="simulated, fitted (calibration)"),
+               Patch(facecolor=c_sim, edgecolor="k", hatch=HELD_OUT_HATCH, label="simulated, held out (validation)")]
+    fig.legend(handles=handles, loc="upper center", ncol=3, fontsize=6, frameon=False)
+    fig.tight_layout(rect=(0, 0, 1, 1 - 0.35 / (2.2 * n_ax + 0.4)))
+    fig.savefig(out / "per_internode_bars.png", dpi=100)
+    plt.close(fig)
 
 
 def summary_by_group(metrics):
-    """{group: {n, within_15pct, within_30pct}} for Section A (IN-1…5), Section B (IN-6…10),
-    the plant-level tests (EC, ED, CB) and each experiment by section."""
+    """{group: {n, within_15pct, within_30pct, held_out: {...}, fitted: {...}}} for Section A
+    (IN-1…5), Section B (IN-6…10), the plant-level tests (EC, ED, CB) and each experiment by
+    section; the role split where the metrics carry a `role`."""
     def key_of(m):
         return "A" if 1 <= m["internode"] <= 5 else "B" if m["internode"] >= 6 else None
     groups = {}
@@ -282,12 +438,10 @@ def summary_by_group(metrics):
         sec = key_of(m)
         names = [f"Section {sec}", f"{m['experiment']} Section {sec}"] if sec else ["EC, ED, CB"]
         for g in names:
-            row = groups.setdefault(g, {"n": 0, "within_15pct": 0, "within_30pct": 0})
-            row["n"] += 1
-            row["within_15pct"] += abs(m["rel_error"]) <= 0.15
-            row["within_30pct"] += abs(m["rel_error"]) <= 0.30
+            groups.setdefault(g, []).append(m)
     order = ["Section A", "Section B", "EC, ED, CB"]
-    return {g: groups[g] for g in order + sorted(set(groups) - set(order)) if g in groups}
+    split = all("role" in m for m in metrics)
+    return {g: (split_score if split else score)(groups[g]) for g in order + sorted(set(groups) - set(order)) if g in groups}
 
 
 def curve_shape(metrics):
@@ -356,6 +510,7 @@ def main(argv=None):
     internodes = [int(x) for x in args.internodes.split(",")]
     try:
         specs = run_specs(experiments, internodes, args.set, args.resolution, args.seed)
+        decl = fit_declaration(args.set)  # before any run: a set without it is refused
     except ValueError as err:
         ap.error(str(err))
     out = pathlib.Path(args.out)
@@ -383,38 +538,85 @@ def main(argv=None):
     metrics = []
     for key, run in runs.items():
         e = key[0]
-        metrics += compare(e, key[1] if e != "EC" else 0, run, table)
+        metrics += compare(e, key[1] if e != "EC" else 0, run, table, decl)
     metrics.sort(key=lambda m: (m["experiment"], m["quantity"], m["internode"]))
     n = len(metrics)
-    within = lambda tol: sum(abs(m["rel_error"]) <= tol for m in metrics)  # noqa: E731
-    summary = {"n": n, "within_15pct": within(0.15), "within_30pct": within(0.30)}
+    summary = summarise(metrics, decl, args.seed)
     by_group = summary_by_group(metrics)
     shape = curve_shape(metrics)
     effects = model_effects(args.set)
+    qs_runs = [{"spec": r["spec"], **q} for k, r in runs.items() if (q := quasi_static(k[0], k[1] if k[0] != "EC" else 0, r))]
     report = {"options": {"set": args.set, "resolution": args.resolution, "seed": args.seed, "fmu": str(path)},
               "model_effects": effects, "metrics": metrics, "summary": summary, "summary_by_group": by_group, "curve_shape": shape, "failures": failures,
+              "quasi_static": qs_runs,
               "runs": [{"spec": r["spec"], "seconds": round(r["seconds"], 1), "dt": r["dt"], "duration": r["duration"]}
                        for r in runs.values()],
               "wall_seconds": round(time.time() - t0, 1)}
     (out / "report.json").write_text(json.dumps(report, indent=1))
     runs_by_key = {(k[0], k[1] if k[0] != "EC" else 0): v for k, v in runs.items()}
     plots(out, {k: v for k, v in runs_by_key.items() if k[0] != "EC"}, table, metrics)
+    (out / "report.md").write_text("\n".join(report_head(args, summary, by_group, effects, report["wall_seconds"])
+                                               + metric_table(metrics) + report_tail(report, shape, failures)) + "\n")
+    ho = summary["held_out"]
+    print(f"held out: {ho['n']} metrics, {ho['within_15pct']} within 15 %, {ho['within_30pct']} within 30 %; "
+          f"fitted: {summary['fitted']['n']}, {summary['fitted']['within_15pct']}, {summary['fitted']['within_30pct']}; "
+          f"report {out / 'report.md'}")
+    return 0 if not failures else 1
+
+
+def score_words(sc):
+    return f"{sc['n']} metrics, {sc['within_15pct']} within 15 %, {sc['within_30pct']} within 30 %"
+
+
+def report_head(args, summary, by_group, effects, wall):
+    """report.md down to the group table: the held-out score first, then the fitted one, each
+    labelled; the seed; the runs that were not quasi-static."""
     seed_txt = f", seed {args.seed}" if args.seed else ""
-    fitted = sorted(fitted_seeds(args.set))
+    fitted_on = ", ".join(e + (f" (IN-{', IN-'.join(map(str, summary['fitted_internodes'][e]))})" if e in summary["fitted_internodes"] else "")
+                          for e in summary["fitted_on"]) or "nothing"
+    seeds = summary["fit_seeds"]
     lines = [f"# Virtual laboratory vs measurements ({args.resolution} resolution, parameter set `{args.set}`{seed_txt})", "",
-             f"{n} metrics: {summary['within_15pct']} within 15 %, {summary['within_30pct']} within 30 % "
-             f"(the thesis's acceptance criterion); wall time {report['wall_seconds']} s.", "",
+             f"**Held out (validation): {score_words(summary['held_out'])}**: the measurements this set was not fitted on.", "",
+             f"**Fitted (calibration, in-sample): {score_words(summary['fitted'])}**: the set was fitted to these "
+             "measurements, so this says how well the fit reaches them, not how well the model predicts.", "",
+             f"All: {score_words(summary)} (30 % is the thesis's acceptance criterion); wall time {wall} s.", "",
+             f"Fitted on: {fitted_on} (`[fit] fitted_on` in `{pathlib.Path(summary['fit_declaration']).name}`"
+             + (f"; {summary['fit_declaration_source']}" if summary["fit_declaration_source"] else "") + ").", "",
              "Effects beyond the thesis's model in this set: " + (", ".join(effects) if effects else "none") + ".", "",
              f"Seed {args.seed} of the core packing and the bond strengths"
-             + (f" (a seed the set was fitted on: seeds {', '.join(map(str, fitted))})" if args.seed in fitted else "")
-             + ": one sample of a stochastic model, where each measured value is a mean over 10–20 samples or a fit through them (3.5); "
-             "`--seed K` runs another, `python -m maizedem.seed_spread DIR...` compares them (docs/calibration.md).", "",
-             "| group | n | within 15 % | within 30 % |", "|---|---|---|---|"]
-    lines += [f"| {g} | {v['n']} | {v['within_15pct']} | {v['within_30pct']} |" for g, v in by_group.items()]
-    lines += ["", "| experiment | internode | quantity | measured | simulated | rel. error | source |", "|---|---|---|---|---|---|---|"]
+             + (f": **a seed the set was fitted at** (seeds {', '.join(map(str, seeds))}), so the fitted score is in-sample in the "
+                "realisation too" if summary["seed_used_in_fit"] else (f", not one the set was fitted at (seeds {', '.join(map(str, seeds))})" if seeds else ""))
+             + ". One sample of a stochastic model, where each measured value is a mean over 10–20 samples or a fit through them (3.5); "
+             "`--seed K` runs another, `python -m maizedem.seed_spread DIR...` compares them (docs/calibration.md).", ""]
+    if summary["not_quasi_static"]:
+        lines += [f"Not quasi-static: {summary['not_quasi_static']} metrics come from runs of a quasi-static test whose kinetic energy "
+                  f"exceeds {summary['quasi_static_limit']:g} of the tool's work at the end of the feature window (KE/W, marked "
+                  "⚠ in the table): their forces carry inertia the test did not have.", ""]
+    lines += ["| group | n | within 15 % | within 30 % | held out: n, 15 %, 30 % | fitted: n, 15 %, 30 % |", "|---|---|---|---|---|---|"]
+    trip = lambda v: f"{v['n']}, {v['within_15pct']}, {v['within_30pct']}"  # noqa: E731
+    lines += [f"| {g} | {v['n']} | {v['within_15pct']} | {v['within_30pct']} | {trip(v['held_out'])} | {trip(v['fitted'])} |"
+              for g, v in by_group.items()]
+    return lines
+
+
+def qs_cell(q):
+    if not q:
+        return "-"
+    return f"{q['index']:.3f}" + ("" if q["ok"] else " ⚠")
+
+
+def metric_table(metrics):
+    lines = ["", "| experiment | internode | quantity | measured | simulated | rel. error | role | KE/W | source |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for m in metrics:
+        role = m.get("role", "-").replace("_", " ")
         lines.append(f"| {m['experiment']} | {m['internode'] or '-'} | {m['quantity']} [{m['unit']}] | {m['measured']:.4g} | "
-                     f"{m['simulated']:.4g} | {100 * m['rel_error']:+.1f} % | {m['source']} |")
+                     f"{m['simulated']:.4g} | {100 * m['rel_error']:+.1f} % | {role} | {qs_cell(m.get('quasi_static'))} | {m['source']} |")
+    return lines
+
+
+def report_tail(report, shape, failures):
+    lines = []
     lines += ["", "## Curve shape (measured / simulated)", "",
               "SC fullness W / (F(κ = 0.75) · 0.75 d) and LC F_constant / F_max: ratios of features, so a scale "
               "factor cannot change them; a shape error points at a missing effect.", "",
@@ -426,9 +628,7 @@ def main(argv=None):
     lines += ["", "## Runs", "", "| scenario | dt [s] | simulated time [s] | wall [s] |", "|---|---|---|---|"]
     lines += [f"| `{r['spec']}` | {r['dt']:.3g} | {r['duration']:.4g} | {r['seconds']} |" for r in report["runs"]]
     lines += ["", "Plots: `*_force_displacement.png`, `per_internode_bars.png`."]
-    (out / "report.md").write_text("\n".join(lines) + "\n")
-    print(f"{n} metrics, {summary['within_15pct']} within 15 %, {summary['within_30pct']} within 30 %; report {out / 'report.md'}")
-    return 0 if not failures else 1
+    return lines
 
 
 if __name__ == "__main__":

@@ -26,8 +26,11 @@ def test_validation_report_and_vtk_frames(fmu_path, tmp_path):
     ms = rep["metrics"]
     assert len(ms) == 4 and {m["quantity"] for m in ms} == {f"bounce_{s}_{o}" for s in ("steel", "polyethylene") for o in ("axial", "radial")}
     for m in ms:
-        assert set(m) == {"experiment", "internode", "quantity", "unit", "measured", "simulated", "rel_error", "source"}
+        assert set(m) == {"experiment", "internode", "quantity", "unit", "measured", "simulated", "rel_error", "source",
+                          "role", "spread", "quasi_static"}
         assert m["unit"] == "mm" and m["experiment"] == "EC"
+        assert m["role"] == "fitted" and m["quasi_static"] is None  # calibrated-coarse's fit refit EC; a dynamic test
+        assert m["spread"]["lo"] < m["measured"] < m["spread"]["hi"]
         assert math.isclose(m["rel_error"], (m["simulated"] - m["measured"]) / m["measured"], rel_tol=1e-12)
         # a bounce from a 1 m drop is below 1 m and above nothing
         assert 0.0 < m["simulated"] < 1000.0
@@ -35,7 +38,13 @@ def test_validation_report_and_vtk_frames(fmu_path, tmp_path):
     assert s["n"] == 4
     assert s["within_15pct"] == sum(abs(m["rel_error"]) <= 0.15 for m in ms)
     assert s["within_30pct"] == sum(abs(m["rel_error"]) <= 0.30 for m in ms)
-    assert (out / "report.md").read_text().count("| EC |") == 4
+    assert s["fitted"] == {k: s[k] for k in ("n", "within_15pct", "within_30pct")}
+    assert s["held_out"] == {"n": 0, "within_15pct": 0, "within_30pct": 0}
+    assert s["seed_used_in_fit"] is True and s["fit_seeds"] == [0, 1, 2]
+    md = (out / "report.md").read_text()
+    assert md.count("| EC |") == 4
+    assert md.index("**Held out (validation): 0 metrics") < md.index("**Fitted (calibration, in-sample): 4 metrics")
+    assert (out / "per_internode_bars.png").stat().st_size > 0
     for spec in validate.run_specs(["EC"], [], validate.DEFAULT_SET["coarse"], "coarse"):
         stem = pathlib.Path(validate.vtk_stem(vtk, spec[2]))
         frames = sorted(stem.parent.glob(stem.name + "_*_particles.vtk"))
@@ -774,3 +783,129 @@ def test_edem_compare_runs_each_seed_and_reports_the_spread():
     assert edem_compare.spread(rows) == {("DC", "work"): (15.2, 17.5, 3), ("SC", "F_kappa_0.75"): (3000.0, 3000.0, 1)}
     with pytest.raises(SystemExit):
         edem_compare.main(["--seeds", "0,x", "--fmu", "unused"])
+
+
+# --- roles (fitted / held out), the split summary, the quasi-static flag (issue 30, items 1 and 5)
+
+def _metric(e, p, q, rel, role=None, qs=None):
+    m = {"experiment": e, "internode": p, "quantity": q, "unit": "N", "measured": 100.0, "simulated": 100.0 * (1 + rel),
+         "rel_error": rel, "source": "test", "spread": None, "quasi_static": qs}
+    if role:
+        m["role"] = role
+    return m
+
+
+def test_roles_come_from_each_set_files_fit_declaration():
+    coarse = validate.fit_declaration("calibrated-coarse")
+    assert coarse["fitted_on"] == ["SC", "LC", "TB", "DC", "EC", "ED"]
+    assert coarse["fitted_internodes"] == {"DC": [1, 10]} and coarse["seeds"] == [0, 1, 2]
+    role = lambda d, e, p: validate.role_of(_metric(e, p, "x", 0.0), d)  # noqa: E731
+    # SC, LC, TB at every internode, DC at IN-1 and IN-10 only, EC and ED fitted; CB never
+    assert [role(coarse, e, p) for e, p in [("SC", 4), ("LC", 9), ("TB", 10), ("DC", 1), ("DC", 10), ("EC", 0), ("ED", 0)]] \
+        == ["fitted"] * 7
+    assert [role(coarse, e, p) for e, p in [("DC", 5), ("CB", 0)]] == ["held_out"] * 2
+    # the thesis's calibration: every test but CB (5.4, 7.2), in EDEM, at none of our seeds
+    thesis = validate.fit_declaration("calibrated-thesis")
+    assert role(thesis, "DC", 5) == "fitted" and role(thesis, "CB", 0) == "held_out" and thesis["seeds"] == []
+    # the reference set was not fitted (5.3.1): every metric is held out
+    ref = validate.fit_declaration("reference")
+    assert ref["fitted_on"] == [] and {role(ref, e, 4) for e in validate.EXPERIMENTS} == {"held_out"}
+    assert validate.fitted_seeds("calibrated-coarse") == {0, 1, 2} and validate.fitted_seeds("reference") == set()
+    # the calibration writes the same declaration into every set it makes
+    written = tomllib.loads("[fit]\n" + "\n".join(setfile.fit_declaration_lines()))["fit"]
+    shipped = tomllib.loads((REPO / "data/parameters/calibrated-coarse.toml").read_text())["fit"]
+    assert {k: shipped[k] for k in written} == written
+
+
+def test_a_set_without_the_declaration_is_refused(tmp_path):
+    bare = tmp_path / "bare.toml"
+    bare.write_text('name = "bare"\n[fit]\nseeds = [0]\n')
+    with pytest.raises(validate.MissingFitDeclaration) as err:
+        validate.fit_declaration("bare", bare)
+    assert str(bare) in str(err.value) and "[fit] fitted_on" in str(err.value)
+    (tmp_path / "none.toml").write_text('name = "none"\n')
+    with pytest.raises(validate.MissingFitDeclaration, match="none.toml"):
+        validate.fit_declaration("none", tmp_path / "none.toml")
+    # a declared default: a set fitted on something and no seeds was fitted at seed 0
+    (tmp_path / "s.toml").write_text('[fit]\nfitted_on = ["SC"]\nfitted_internodes = { SC = [3] }\n')
+    d = validate.fit_declaration("s", tmp_path / "s.toml")
+    assert d["seeds"] == [0] and validate.role_of(_metric("SC", 3, "x", 0), d) == "fitted"
+    assert validate.role_of(_metric("SC", 4, "x", 0), d) == "held_out"
+    (tmp_path / "t.toml").write_text('[fit]\nfitted_on = ["XX"]\n')
+    with pytest.raises(ValueError, match="XX"):
+        validate.fit_declaration("t", tmp_path / "t.toml")
+
+
+def test_summary_reports_held_out_and_fitted_apart():
+    decl = validate.fit_declaration("calibrated-coarse")
+    ms = [_metric("SC", 1, "F", 0.10), _metric("SC", 6, "F", 0.20), _metric("DC", 1, "work", 0.50),
+          _metric("DC", 5, "work", 0.05), _metric("CB", 0, "F_max", 0.40), _metric("CB", 0, "DoP", -0.12),
+          _metric("TB", 7, "DoP", 0.01, qs={"index": 0.17, "ok": False})]
+    for m in ms:
+        m["role"] = validate.role_of(m, decl)
+    assert [m["role"] for m in ms] == ["fitted", "fitted", "fitted", "held_out", "held_out", "held_out", "fitted"]
+    s = validate.summarise(ms, decl, 0)
+    assert s["held_out"] == {"n": 3, "within_15pct": 2, "within_30pct": 2}
+    assert s["fitted"] == {"n": 4, "within_15pct": 2, "within_30pct": 3}
+    assert (s["n"], s["within_15pct"], s["within_30pct"]) == (7, 4, 5)  # the old combined fields
+    assert s["seed_used_in_fit"] is True and s["not_quasi_static"] == 1
+    assert validate.summarise(ms, decl, 3)["seed_used_in_fit"] is False
+    g = validate.summary_by_group(ms)
+    assert g["Section A"] == {"n": 3, "within_15pct": 2, "within_30pct": 2,
+                              "held_out": {"n": 1, "within_15pct": 1, "within_30pct": 1},
+                              "fitted": {"n": 2, "within_15pct": 1, "within_30pct": 1}}
+    assert g["EC, ED, CB"]["held_out"] == {"n": 2, "within_15pct": 1, "within_30pct": 1}
+    assert g["EC, ED, CB"]["fitted"]["n"] == 0
+    head = "\n".join(validate.report_head(type("A", (), {"resolution": "coarse", "set": "calibrated-coarse", "seed": 0}),
+                                          s, g, [], 1.0))
+    assert head.index("**Held out (validation): 3 metrics, 2 within 15 %, 2 within 30 %**") \
+        < head.index("**Fitted (calibration, in-sample): 4 metrics, 2 within 15 %, 3 within 30 %**")
+    assert "a seed the set was fitted at" in head and "Not quasi-static: 1 metrics" in head
+    row = next(r for r in validate.metric_table(ms) if r.startswith("| TB |"))
+    assert "| fitted | 0.170 ⚠ |" in row
+
+
+def _sc_run(p, index_at_end):
+    """A synthetic SC run of internode p: force rising from 0, KE/W rising linearly with the
+    travel after the preload, `index_at_end` at κ = 0.75, the run 10 % past it."""
+    end = validate.KAPPA_END["SC"] * measured.virtual_diameter_mm(p) * 1e-3
+    s = np.linspace(0.0, 1.1 * end + 1e-3, 441)
+    f = 1e5 * s  # crosses the 2 N preload at s = 20 µm
+    s_pre = s[np.argmax(f >= validate.PRELOAD["SC"])]  # the preload point, a sample (validate.after_preload)
+    qs = index_at_end * (s - s_pre) / end
+    return {"spec": f"SC?internode={p}", "curves": {"time": s, "tool_displacement": s, "tool_force": f,
+                                                   "tool_work": np.cumsum(f) * s[1], "quasi_static_index": qs}}, end
+
+
+def test_quasi_static_flag_on_a_synthetic_curve():
+    run, end = _sc_run(6, 0.17)
+    q = validate.quasi_static("SC", 6, run)
+    assert q["ok"] is False and math.isclose(q["index"], 0.17, rel_tol=1e-3)  # read at κ = 0.75, not at the run's end
+    assert run["curves"]["quasi_static_index"][-1] > 0.18
+    slow, _ = _sc_run(6, 0.04)
+    assert validate.quasi_static("SC", 6, slow) == {"index": pytest.approx(0.04, rel=1e-3), "ok": True}
+    # the limit itself passes
+    edge, _ = _sc_run(6, validate.QUASI_STATIC_LIMIT * (1 - 1e-9))
+    assert validate.quasi_static("SC", 6, edge)["ok"] is True
+    # every metric of the run carries it; the dynamic tests carry none
+    ms = validate.compare("SC", 6, run, measured.metrics_table(), validate.fit_declaration("calibrated-coarse"))
+    assert {m["quantity"] for m in ms} == {"F_kappa_0.75", "work"}
+    assert all(m["quasi_static"] == q and m["role"] == "fitted" and m["spread"] is None for m in ms)
+    dc = {"spec": "DC?internode=1", "curves": dict(run["curves"])}
+    assert validate.quasi_static("DC", 1, dc) is None
+    # CB reads its whole run (its features do): the last sample
+    cb = {"spec": "CB", "curves": dict(run["curves"])}
+    assert validate.quasi_static("CB", 0, cb)["index"] == pytest.approx(float(run["curves"]["quasi_static_index"][-1]))
+
+
+def test_bars_mark_held_out_and_draw_the_measured_spread(tmp_path):
+    ms = [_metric("SC", p, "F", 0.1 * p, role="fitted" if p < 3 else "held_out") for p in (1, 2, 3)]
+    ms += [dict(_metric("ED", 0, "F_detach", 0.0, role="fitted"), measured=457.3, simulated=460.0,
+                spread=measured.spread("ED", "F_detach", 0))]
+    validate.bars(tmp_path, ms)
+    assert (tmp_path / "per_internode_bars.png").stat().st_size > 10_000
+    ed = measured.spread("ED", "F_detach", 0)
+    assert ed["lo"] == pytest.approx(457.3 - 58.2) and ed["hi"] == pytest.approx(457.3 + 58.2)
+    ec = measured.spread("EC", "bounce_steel_axial", 0)
+    assert ec["lo"] == pytest.approx(1000 * 0.30 ** 2) and ec["hi"] == pytest.approx(1000 * 0.38 ** 2)
+    assert measured.spread("CB", "F_max", 0)["lo"] == 13.0 and measured.spread("SC", "work", 4) is None

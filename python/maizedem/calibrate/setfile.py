@@ -9,7 +9,7 @@ import math
 import tomllib
 
 from .. import measured, validate
-from .config import (BOUNDS, GROUP_BOUNDS, LOSS_SCALE, PERTURBATION, PULL, REF, SECTION_A, SENSITIVITY_INTERNODE,
+from .config import (DC_INTERNODES, EXPERIMENTS, BOUNDS, GROUP_BOUNDS, LOSS_SCALE, PERTURBATION, PULL, REF, SECTION_A, SENSITIVITY_INTERNODE,
                      SET_NAME, bond_ref, groups, section)
 from .fit import ED_SHANK_SOURCE
 from .runs import entries, homogeneity
@@ -283,6 +283,7 @@ def write_set(cfg, state, factors, ec, ed, sens, history, command, best, first_t
         lines.append(f"seeds = {list(cfg.seeds)}")
         lines.append('seeds_note = "every point of this fit ran at these seeds; its residuals are of the mean of the '
                      'features over them (the sensitivities ran at the first seed)"')
+    lines += fit_declaration_lines()
     lines.append("")
     for sec, table in sens.items():
         lines.append(f"[fit.sensitivity.{sec}]")
@@ -359,3 +360,15 @@ def rewrite_ed(path, ed, command):
     text = path.read_text().replace(HEADER_KEPT_BEFORE_ED, HEADER_KEPT, 1)
     path.write_text(replace_tables(text, ["bond_class.shank", "bond_class.shank_ear"], ed_tables(ed, command)))
     print(f"rewrote the shank tables of {path}")
+
+
+def fit_declaration_lines():
+    """The set's declaration of what it was fitted on (`[fit] fitted_on`, read by
+    validate.fit_declaration for the report's roles): every calibration fits SC, LC, TB at
+    every internode, DC where it is measured (DC_INTERNODES), and carries or refits EC and ED."""
+    dc = ", ".join(map(str, DC_INTERNODES))
+    return [f"fitted_on = {fmt(list(EXPERIMENTS) + ['EC', 'ED'])}",
+            f"fitted_internodes = {{ DC = [{dc}] }}",
+            'fitted_on_source = "python/maizedem/calibrate/config.py EXPERIMENTS (SC, LC, TB, DC at every internode) and '
+            'DC_INTERNODES (IN-1, IN-10: the only measured DC works, 4.2.5), calibrate/fit.py fit_ec and fit_ed; '
+            'docs/calibration.md What is fitted and Limits (CB is not fitted)"']
