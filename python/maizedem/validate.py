@@ -7,7 +7,11 @@ compared with the thesis's measurements (data/measurements.toml).
                                 [--vtk out/vtk] [--seed 0]
 
 Writes report.json ({metrics: [{experiment, internode, quantity, unit, measured, simulated,
-rel_error, source}], summary: {n, within_15pct, within_30pct}}), report.md and PNG plots.
+rel_error, source, role, spread, quasi_static}], summary: {held_out: {n, within_15pct,
+within_30pct}, fitted: {...}, n, within_15pct, within_30pct, seed_used_in_fit, ...},
+quasi_static: [{spec, index, ok}]}), report.md (the held-out score first) and PNG plots.
+A metric's role, "fitted" or "held_out", comes from the set file's `[fit] fitted_on`
+(fit_declaration); a set without it is refused.
 Feature extraction is post-processing of the recorded curves (preload point, value at
 κ = 0.75, work by the trapezoid rule of Eq. 3.12, peak); no physics is computed here.
 """
