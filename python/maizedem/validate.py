@@ -93,27 +93,34 @@ QUASI_STATIC_EXPERIMENTS = ("SC", "LC", "TB", "CB")
 
 
 def quasi_static(exp, p, run):
-    """{index, ok} of a run of a quasi-static test: the probe `quasi_static_index` (KE / tool
-    work) at the end of the window its features read (SC, LC: κ = 0.75 after the preload;
-    TB: the 30 mm stroke; CB: the whole run, interpolated in the tool's travel), ok when it is
-    at most QUASI_STATIC_LIMIT; None for the other tests or a run without the probe."""
+    """{index, ok, max_in_window, max_at_mm} of a run of a quasi-static test: `index` is the
+    probe `quasi_static_index` (KE / tool work) at the end of the window its features read
+    (SC, LC: κ = 0.75 after the preload; TB: the 30 mm stroke; interpolated in the tool's
+    travel; CB: the run's last sample), ok when it is at most QUASI_STATIC_LIMIT; the largest
+    value inside the window (from the preload) and where, for information. None for the
+    other tests or a run without the probe."""
     c = run["curves"]
     q = c.get("quasi_static_index")
     if exp not in QUASI_STATIC_EXPERIMENTS or q is None or len(q) == 0:
         return None
     q = np.asarray(q, dtype=float)
+    s0, m = after_preload(c["tool_displacement"], c["tool_force"], PRELOAD[exp])
+    if s0 is None:
+        return None
+    ss, qq = s0[m], q[m]
     if exp == "CB":
-        val = float(q[-1])
+        end, val = float(ss[-1]), float(q[-1])
     else:
         end = KAPPA_END[exp] * measured.virtual_diameter_mm(p) * 1e-3 if exp in ("SC", "LC") else STROKE_TB_M
-        s0, m = after_preload(c["tool_displacement"], c["tool_force"], PRELOAD[exp])
-        if s0 is None:
-            return None
-        ss, qq = s0[m], q[m]
         val = float(np.interp(end, ss, qq)) if ss[-1] >= end else float(qq[-1])
     if not math.isfinite(val):
         return None
-    return {"index": val, "ok": bool(val <= QUASI_STATIC_LIMIT)}
+    # for information: the largest KE/W inside the window (early on, W is small and a break's
+    # kinetic energy weighs more; the flag is the end value, as the features are read there)
+    w = np.where((ss <= end) & np.isfinite(qq), qq, -np.inf)
+    k = int(np.argmax(w))
+    return {"index": val, "ok": bool(val <= QUASI_STATIC_LIMIT),
+            "max_in_window": float(w[k]) if math.isfinite(w[k]) else None, "max_at_mm": float(ss[k] * 1e3)}
 
 
 def score(metrics):
@@ -418,11 +425,15 @@ def bars(out, metrics, plt=None):
         draw(ax, xs, ms, [1.0] * len(ms), [m["simulated"] / m["measured"] for m in ms], yerr(ms, inv))
         ax.set_xticks(xs)
         ax.set_xticklabels([f"{m['experiment']} {m['quantity'].replace('bounce_', '')}" for m in ms], fontsize=6, rotation=20)
+        ratios = [m["simulated"] / m["measured"] for m in ms]
+        if max(ratios) > 5 or min(ratios) < 0.2:  # a miss by a factor (CB's impact) would flatten the rest
+            ax.set_yscale("log")
+            ax.axhline(1.0, color="k", lw=0.5)
         ax.set_ylabel("simulated / measured", fontsize=7)
         ax.tick_params(axis="y", labelsize=7)
     if keys:
         axes[len(keys) - 1, 0].set_xlabel("internode p", fontsize=8)
-    handles = [Patch(color=c_meas, label="measured (error bar: CI95 or range, where printed)"),
+    handles = [Patch(color=c_meas, label="measured (error bar: CI95 or range where printed; none per internode)"),
                Patch(facecolor=c_sim, edgecolor=c_sim, label="simulated, fitted (calibration)"),
                Patch(facecolor=c_sim, edgecolor="k", hatch=HELD_OUT_HATCH, label="simulated, held out (validation)")]
     fig.legend(handles=handles, loc="upper center", ncol=3, fontsize=6, frameon=False)
@@ -629,6 +640,12 @@ def report_tail(report, shape, failures):
     lines += [f"| IN-{r['internode']} | {fmt2(r.get('SC_fullness'))} | {fmt2(r.get('LC_constant_over_max'))} |" for r in shape]
     if failures:
         lines += ["", "## Runs that failed", ""] + [f"- `{f['spec']}`: {f['error']}" for f in failures]
+    if report.get("quasi_static"):
+        lines += ["", f"## Quasi-static index KE/W (flagged above {QUASI_STATIC_LIMIT:g} at the end of the feature window)", "",
+                  "| scenario | KE/W at the end | quasi-static | largest in the window | at [mm after the preload] |", "|---|---|---|---|---|"]
+        lines += [f"| `{q['spec']}` | {q['index']:.3g} | {'yes' if q['ok'] else '**no** ⚠'} | "
+                  f"{q['max_in_window']:.3g} | {q['max_at_mm']:.2f} |" if q.get("max_in_window") is not None else
+                  f"| `{q['spec']}` | {q['index']:.3g} | {'yes' if q['ok'] else '**no** ⚠'} | - | - |" for q in report["quasi_static"]]
     lines += ["", "## Runs", "", "| scenario | dt [s] | simulated time [s] | wall [s] |", "|---|---|---|---|"]
     lines += [f"| `{r['spec']}` | {r['dt']:.3g} | {r['duration']:.4g} | {r['seconds']} |" for r in report["runs"]]
     lines += ["", "Plots: `*_force_displacement.png`, `per_internode_bars.png`."]

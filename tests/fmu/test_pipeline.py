@@ -877,13 +877,28 @@ def _sc_run(p, index_at_end):
                                                    "tool_work": np.cumsum(f) * s[1], "quasi_static_index": qs}}, end
 
 
+def _preload_point(run):
+    c = run["curves"]
+    return c["tool_displacement"][np.argmax(c["tool_force"] >= validate.PRELOAD["SC"])]
+
+
 def test_quasi_static_flag_on_a_synthetic_curve():
     run, end = _sc_run(6, 0.17)
     q = validate.quasi_static("SC", 6, run)
     assert q["ok"] is False and math.isclose(q["index"], 0.17, rel_tol=1e-3)  # read at κ = 0.75, not at the run's end
     assert run["curves"]["quasi_static_index"][-1] > 0.18
     slow, _ = _sc_run(6, 0.04)
-    assert validate.quasi_static("SC", 6, slow) == {"index": pytest.approx(0.04, rel=1e-3), "ok": True}
+    assert q["max_in_window"] == pytest.approx(0.17, rel=2e-2) and q["max_at_mm"] <= end * 1e3  # the rising index peaks at the end
+    assert {k: v for k, v in validate.quasi_static("SC", 6, slow).items() if k in ("index", "ok")} \
+        == {"index": pytest.approx(0.04, rel=1e-3), "ok": True}
+    # a burst early in the window (a break) shows in max_in_window, not in the flag
+    burst = {"spec": run["spec"], "curves": dict(slow["curves"])}
+    qs = burst["curves"]["quasi_static_index"].copy()
+    qs[40] = 0.19
+    burst["curves"]["quasi_static_index"] = qs
+    b = validate.quasi_static("SC", 6, burst)
+    assert b["ok"] is True and b["max_in_window"] == 0.19
+    assert b["max_at_mm"] == pytest.approx(1e3 * (burst["curves"]["tool_displacement"][40] - _preload_point(burst)))
     # the limit itself passes
     edge, _ = _sc_run(6, validate.QUASI_STATIC_LIMIT * (1 - 1e-9))
     assert validate.quasi_static("SC", 6, edge)["ok"] is True
@@ -891,6 +906,7 @@ def test_quasi_static_flag_on_a_synthetic_curve():
     ms = validate.compare("SC", 6, run, measured.metrics_table(), validate.fit_declaration("calibrated-coarse"))
     assert {m["quantity"] for m in ms} == {"F_kappa_0.75", "work"}
     assert all(m["quasi_static"] == q and m["role"] == "fitted" and m["spread"] is None for m in ms)
+    assert validate.qs_cell(q) == "0.170 ⚠" and validate.qs_cell(validate.quasi_static("SC", 6, slow)) == "0.040"
     dc = {"spec": "DC?internode=1", "curves": dict(run["curves"])}
     assert validate.quasi_static("DC", 1, dc) is None
     # CB reads its whole run (its features do): the last sample
