@@ -9,14 +9,6 @@ use crate::error::{LabError, Result};
 use crate::run::Run;
 use crate::scenario::{BondClassDef, ChainDef, CheckDef, LoadDef, MaterialDef, Scenario, ScenarioFile, ShapeDef, Strength};
 
-fn v3(a: [f64; 3]) -> Vec3 {
-    Vec3::new(a[0], a[1], a[2])
-}
-
-fn invalid(m: impl Into<String>) -> LabError {
-    LabError::Invalid(m.into())
-}
-
 /// The analytic answer of a verification scenario.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Check {
@@ -87,19 +79,19 @@ pub fn run_checks(scenario: &Scenario) -> Result<Vec<Outcome>> {
 fn analytic(f: &ScenarioFile, c: &CheckDef) -> Result<Check> {
     let what = format!("check of '{}'", c.output);
     let chain = || -> Result<&ChainDef> {
-        let n = c.chain.as_ref().ok_or_else(|| invalid(format!("{what}: needs chain")))?;
-        f.chains.iter().find(|x| &x.name == n).ok_or_else(|| invalid(format!("{what}: unknown chain '{n}'")))
+        let n = c.chain.as_ref().ok_or_else(|| LabError::invalid(format!("{what}: needs chain")))?;
+        f.chains.iter().find(|x| &x.name == n).ok_or_else(|| LabError::invalid(format!("{what}: unknown chain '{n}'")))
     };
     let class_of = |ch: &ChainDef| -> Result<&BondClassDef> {
-        let n = ch.bond_class.as_ref().ok_or_else(|| invalid(format!("{what}: chain '{}' is not bonded", ch.name)))?;
-        f.bond_classes.iter().find(|x| &x.name == n).ok_or_else(|| invalid(format!("{what}: unknown bond class '{n}'")))
+        let n = ch.bond_class.as_ref().ok_or_else(|| LabError::invalid(format!("{what}: chain '{}' is not bonded", ch.name)))?;
+        f.bond_classes.iter().find(|x| &x.name == n).ok_or_else(|| LabError::invalid(format!("{what}: unknown bond class '{n}'")))
     };
     let load = || -> Result<&LoadDef> {
-        let n = c.load.as_ref().ok_or_else(|| invalid(format!("{what}: needs load")))?;
-        f.loads.iter().find(|x| &x.name == n).ok_or_else(|| invalid(format!("{what}: unknown load '{n}'")))
+        let n = c.load.as_ref().ok_or_else(|| LabError::invalid(format!("{what}: needs load")))?;
+        f.loads.iter().find(|x| &x.name == n).ok_or_else(|| LabError::invalid(format!("{what}: unknown load '{n}'")))
     };
     let material = |n: &str| -> Result<&MaterialDef> {
-        f.materials.iter().find(|m| m.name == n).ok_or_else(|| invalid(format!("{what}: unknown material '{n}'")))
+        f.materials.iter().find(|m| m.name == n).ok_or_else(|| LabError::invalid(format!("{what}: unknown material '{n}'")))
     };
     let beam = || -> Result<(f64, f64, f64, f64, f64, Vec3)> {
         let ch = chain()?;
@@ -108,12 +100,12 @@ fn analytic(f: &ScenarioFile, c: &CheckDef) -> Result<Check> {
         let l = ch.spacing * (ch.count as f64 - 1.0);
         let e = bc.youngs_modulus;
         let g = e / (2.0 * (1.0 + bc.poisson_ratio));
-        Ok((l, rb, e, g, bc.poisson_ratio, v3(ch.direction).normalize()))
+        Ok((l, rb, e, g, bc.poisson_ratio, Vec3::from(ch.direction).normalize()))
     };
     let (expected, absolute, description) = match c.analytic.as_str() {
         "cantilever_timoshenko" => {
             let (l, rb, e, g, _, dir) = beam()?;
-            let force = v3(load()?.force);
+            let force = Vec3::from(load()?.force);
             let p = (force - dir * force.dot(&dir)).norm();
             let a = PI * rb * rb;
             let i = PI * rb.powi(4) / 4.0;
@@ -121,12 +113,12 @@ fn analytic(f: &ScenarioFile, c: &CheckDef) -> Result<Check> {
         }
         "axial_bar" => {
             let (l, rb, e, _, _, dir) = beam()?;
-            let p = v3(load()?.force).dot(&dir);
+            let p = Vec3::from(load()?.force).dot(&dir);
             (p * l / (e * PI * rb * rb), false, "axial bar elongation P L/EA".into())
         }
         "torsion_bar" => {
             let (l, rb, _, g, _, dir) = beam()?;
-            let t = v3(load()?.torque).dot(&dir);
+            let t = Vec3::from(load()?.torque).dot(&dir);
             (t * l / (g * PI * rb.powi(4) / 2.0), false, "twist of a bar T L/GJ".into())
         }
         "tensile_break" => {
@@ -135,20 +127,20 @@ fn analytic(f: &ScenarioFile, c: &CheckDef) -> Result<Check> {
             let rb = bc.radius_multiplier * ch.radius;
             let st = match bc.tensile_strength {
                 Strength::Value(v) => v,
-                _ => return Err(invalid(format!("{what}: the bond class has no tensile strength"))),
+                _ => return Err(LabError::invalid(format!("{what}: the bond class has no tensile strength"))),
             };
             (st * PI * rb * rb, false, "bond breaks at S_T · A_b".into())
         }
         "hertz_peak_force" | "hertz_contact_time" => {
-            let sn = c.sphere.as_ref().ok_or_else(|| invalid(format!("{what}: needs sphere")))?;
-            let s = f.spheres.iter().find(|s| s.name.as_deref() == Some(sn.as_str())).ok_or_else(|| invalid(format!("{what}: unknown sphere '{sn}'")))?;
-            let gn = c.geometry.as_ref().ok_or_else(|| invalid(format!("{what}: needs geometry")))?;
-            let g = f.geometry.iter().find(|g| &g.name == gn).ok_or_else(|| invalid(format!("{what}: unknown geometry '{gn}'")))?;
+            let sn = c.sphere.as_ref().ok_or_else(|| LabError::invalid(format!("{what}: needs sphere")))?;
+            let s = f.spheres.iter().find(|s| s.name.as_deref() == Some(sn.as_str())).ok_or_else(|| LabError::invalid(format!("{what}: unknown sphere '{sn}'")))?;
+            let gn = c.geometry.as_ref().ok_or_else(|| LabError::invalid(format!("{what}: needs geometry")))?;
+            let g = f.geometry.iter().find(|g| &g.name == gn).ok_or_else(|| LabError::invalid(format!("{what}: unknown geometry '{gn}'")))?;
             let (ms, mg) = (material(&s.material)?, material(&g.material)?);
             let e_star = 1.0 / ((1.0 - ms.poisson_ratio.powi(2)) / ms.youngs_modulus + (1.0 - mg.poisson_ratio.powi(2)) / mg.youngs_modulus);
             let m = ms.density * 4.0 / 3.0 * PI * s.radius.powi(3) * f.numerics.density_scale;
             let r = s.radius;
-            let v = v3(s.velocity).norm();
+            let v = Vec3::from(s.velocity).norm();
             let delta = (15.0 * m * v * v / (16.0 * e_star * r.sqrt())).powf(0.4);
             if c.analytic == "hertz_peak_force" {
                 (4.0 / 3.0 * e_star * r.sqrt() * delta.powf(1.5), false, "Hertz peak force 4/3 E* √r* δ_max^1.5".into())
@@ -158,19 +150,19 @@ fn analytic(f: &ScenarioFile, c: &CheckDef) -> Result<Check> {
             }
         }
         "incline_velocity" => {
-            let g = v3(f.numerics.gravity);
-            let gn = c.geometry.as_ref().ok_or_else(|| invalid(format!("{what}: needs geometry")))?;
-            let geo = f.geometry.iter().find(|x| &x.name == gn).ok_or_else(|| invalid(format!("{what}: unknown geometry '{gn}'")))?;
+            let g = Vec3::from(f.numerics.gravity);
+            let gn = c.geometry.as_ref().ok_or_else(|| LabError::invalid(format!("{what}: needs geometry")))?;
+            let geo = f.geometry.iter().find(|x| &x.name == gn).ok_or_else(|| LabError::invalid(format!("{what}: unknown geometry '{gn}'")))?;
             let normal = match geo.shapes.first() {
-                Some(ShapeDef::Plane { normal, .. }) => v3(*normal).normalize(),
-                _ => return Err(invalid(format!("{what}: geometry '{gn}' must start with a plane"))),
+                Some(ShapeDef::Plane { normal, .. }) => Vec3::from(*normal).normalize(),
+                _ => return Err(LabError::invalid(format!("{what}: geometry '{gn}' must start with a plane"))),
             };
-            let clump = f.clumps.first().ok_or_else(|| invalid(format!("{what}: needs a clump")))?;
+            let clump = f.clumps.first().ok_or_else(|| LabError::invalid(format!("{what}: needs a clump")))?;
             let i = f
                 .interactions
                 .iter()
                 .find(|i| i.materials.contains(&clump.material) && i.materials.contains(&geo.material))
-                .ok_or_else(|| invalid(format!("{what}: no interaction between the clump and the plane")))?;
+                .ok_or_else(|| LabError::invalid(format!("{what}: no interaction between the clump and the plane")))?;
             let g_n = -g.dot(&normal);
             let g_t = (g + normal * g_n).norm();
             let a = (g_t - i.static_friction * g_n).max(0.0);
@@ -178,11 +170,11 @@ fn analytic(f: &ScenarioFile, c: &CheckDef) -> Result<Check> {
             (a * (f.scenario.duration - since), false, "gain of sliding speed g (sin θ − μ cos θ) Δt".into())
         }
         "zero" => (0.0, true, "no force (objectivity)".into()),
-        other => return Err(invalid(format!("{what}: unknown analytic formula '{other}'"))),
+        other => return Err(LabError::invalid(format!("{what}: unknown analytic formula '{other}'"))),
     };
     // Written so that NaN is refused too.
     if c.tolerance.is_nan() || c.tolerance <= 0.0 {
-        return Err(invalid(format!("{what}: tolerance must be > 0")));
+        return Err(LabError::invalid(format!("{what}: tolerance must be > 0")));
     }
     Ok(Check { output: c.output.clone(), expected, tolerance: c.tolerance, absolute, description })
 }

@@ -31,11 +31,11 @@ pub(super) fn apply_drives(world: &mut World<Owned>, drives: &[RigidDrive], t: f
 /// The sub-steps of a communication step of length `h` (s) for a nominal step `dt`: the
 /// engine's one rule ([`timestep::substeps`]), n = ceil(h/dt − 1e-9) equal sub-steps of h/n.
 pub(super) fn plan(h: f64, dt: f64) -> Result<(u64, f64)> {
-    if !(h > 0.0 && h.is_finite()) {
-        return Err(LabError::invalid(format!("communication step {h} s: must be > 0 and finite")));
-    }
     match timestep::substeps(h, dt) {
         Ok(s) => Ok((s.count, s.dt)),
+        Err(CoreError::InvalidParameter { name: "communication_step", .. }) => {
+            Err(LabError::invalid(format!("communication step {h} s: must be > 0 and finite")))
+        }
         Err(CoreError::InvalidParameter { name: "substeps", value }) => {
             Err(LabError::invalid(format!("communication step {h} s would take {value:e} sub-steps of {dt:e} s")))
         }
