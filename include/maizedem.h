@@ -390,6 +390,19 @@ enum MaizedemStatus maizedem_world_time(const struct MaizedemWorld *world, doubl
 enum MaizedemStatus maizedem_world_dt(const struct MaizedemWorld *world, double *out_s);
 
 /**
+ * Step on `threads` threads from now on: 0 = one per core (the default of every new world),
+ * 1 = the caller's thread. Results are bit-identical for every count; give 1 when several
+ * worlds step in parallel on their own threads. Too many for the system ->
+ * MAIZEDEM_ERROR_INVALID.
+ */
+enum MaizedemStatus maizedem_world_set_threads(struct MaizedemWorld *world, uint32_t threads);
+
+/**
+ * Threads a step runs on, into `*out`.
+ */
+enum MaizedemStatus maizedem_world_threads(const struct MaizedemWorld *world, uint32_t *out);
+
+/**
  * Take `n` engine steps of dt each (n = 0 does nothing). Stops at the first error, leaving
  * the world at the last good step: MAIZEDEM_ERROR_CAPACITY, MAIZEDEM_ERROR_UNSTABLE_STEP,
  * MAIZEDEM_ERROR_NON_FINITE.

@@ -87,3 +87,19 @@ fn same_bits_on_1_2_3_threads(bodies: bool) {
         }
     }
 }
+
+/// Changing the thread count between steps (as the C ABI and the FMU may) changes nothing.
+#[test]
+fn switching_threads_mid_run_gives_the_same_bits() {
+    let run = |switch: &[usize]| {
+        let mut w = scene(1, true);
+        let dt = timestep::safe_dt(&w.stability_limit(), 0.5);
+        for (k, &threads) in switch.iter().enumerate() {
+            w.set_threads(threads).unwrap();
+            assert_eq!(w.threads(), threads.max(1), "step block {k}");
+            w.step_n(500, dt).unwrap();
+        }
+        w.state_hash()
+    };
+    assert_eq!(run(&[2, 1, 3]), run(&[1, 1, 1]));
+}

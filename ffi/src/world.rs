@@ -50,7 +50,9 @@ pub struct MaizedemWorld {
 impl MaizedemWorld {
     pub(crate) fn build(scenario: Scenario) -> FfiResult<MaizedemWorld> {
         let checks = verify::checks(&scenario).map_err(Fail::from);
-        let run = Run::build(&scenario)?;
+        let mut run = Run::build(&scenario)?;
+        // A new world steps on every core (maizedem_world_set_threads changes it).
+        run.set_threads(0)?;
         let inputs: Vec<Named> = scenario
             .inputs()
             .iter()
@@ -336,6 +338,24 @@ pub unsafe extern "C" fn maizedem_world_time(world: *const MaizedemWorld, out_s:
 pub unsafe extern "C" fn maizedem_world_dt(world: *const MaizedemWorld, out_s: *mut f64) -> MaizedemStatus {
     guard_ref(world, |w| {
         *arg_out(out_s, "out_s")? = w.run.dt();
+        Ok(())
+    })
+}
+
+/// Step on `threads` threads from now on: 0 = one per core (the default of every new world),
+/// 1 = the caller's thread. Results are bit-identical for every count; give 1 when several
+/// worlds step in parallel on their own threads. Too many for the system ->
+/// MAIZEDEM_ERROR_INVALID.
+#[no_mangle]
+pub unsafe extern "C" fn maizedem_world_set_threads(world: *mut MaizedemWorld, threads: u32) -> MaizedemStatus {
+    guard_mut(world, |w| Ok(w.run.set_threads(threads as usize)?))
+}
+
+/// Threads a step runs on, into `*out`.
+#[no_mangle]
+pub unsafe extern "C" fn maizedem_world_threads(world: *const MaizedemWorld, out: *mut u32) -> MaizedemStatus {
+    guard_ref(world, |w| {
+        *arg_out(out, "out")? = w.run.threads().min(u32::MAX as usize) as u32;
         Ok(())
     })
 }

@@ -92,6 +92,8 @@ pub enum Slot {
     VtkPath,
     /// vtk_every (Integer parameter)
     VtkEvery,
+    /// threads (Integer parameter)
+    Threads,
     /// input_k (0-based)
     Input(u8),
     /// STD_REAL[k]
@@ -161,7 +163,7 @@ macro_rules! probe {
 
 /// The variable table: the one source of truth of modelDescription.xml, the documentation
 /// and the value-reference dispatch. Sorted by value reference.
-pub static VARIABLES: [Variable<Slot>; 88] = [
+pub static VARIABLES: [Variable<Slot>; 89] = [
     var("scenario", 0, T::String, C::Parameter, V::Fixed, EX, Start::String(DEFAULT_SCENARIO), None,
         "built-in scenario name (cantilever, cantilever_stubby, axial_bar, torsion_bar, tensile_break, hertz_impact, incline, rigid_rotation) or path to a scenario .toml file", Slot::Scenario),
     var("overrides", 1, T::String, C::Parameter, V::Fixed, EX, Start::String(""),
@@ -176,6 +178,8 @@ pub static VARIABLES: [Variable<Slot>; 88] = [
         "file stem of VTK output for ParaView (e.g. /tmp/out/sc; relative to the importer's working directory); frame k writes <vtk_path>_<k>_particles.vtk and <vtk_path>_<k>_bonds.vtk, k = 0 at fmi2ExitInitializationMode, then one every vtk_every fmi2DoSteps; the parent directory is created; an unwritable path gives fmi2Error; empty = no VTK. Writing allocates and does file I/O: for inspection runs, not real-time co-simulation", Slot::VtkPath),
     var("vtk_every", 6, T::Integer, C::Parameter, V::Fixed, EX, Start::Integer(1), None,
         "write a VTK frame every N-th fmi2DoStep (N >= 1; only with vtk_path set)", Slot::VtkEvery),
+    var("threads", 7, T::Integer, C::Parameter, V::Fixed, EX, Start::Integer(0), None,
+        "threads each fmi2DoStep steps on: 0 = one per core (default), 1 = the caller's thread; results are bit-identical for every count. Give 1 when several FMU instances run in parallel", Slot::Threads),
     input!("input_1", 100, 0),
     input!("input_2", 101, 1),
     input!("input_3", 102, 2),
@@ -335,6 +339,8 @@ pub struct MaizeLab {
     /// VTK output (not part of `Params`: it does not change the run).
     vtk: Vtk,
     vtk_path_c: CString,
+    /// Threads a step runs on (not part of `Params`: it does not change the run).
+    threads: i32,
 }
 
 /// VTK output settings and progress.
@@ -389,7 +395,7 @@ fn run_spec(p: &Params) -> Result<RunSpec, Failure> {
     })
 }
 
-fn build(p: &Params, inputs: &mut [f64; INPUT_SLOTS], set: &[bool; INPUT_SLOTS], log: &Logger) -> Result<(Built, Status), Failure> {
+fn build(p: &Params, threads: i32, inputs: &mut [f64; INPUT_SLOTS], set: &[bool; INPUT_SLOTS], log: &Logger) -> Result<(Built, Status), Failure> {
     let sc = run_spec(p)?.scenario().map_err(|e| core_failure(&format!("scenario '{}'", p.scenario), e))?;
     let name = sc.name().to_string();
     let mut status = Status::Ok;
@@ -402,6 +408,7 @@ fn build(p: &Params, inputs: &mut [f64; INPUT_SLOTS], set: &[bool; INPUT_SLOTS],
         }
     };
     let mut run = Run::build(&sc).map_err(|e| core_failure(&format!("scenario '{name}' cannot be built"), e))?;
+    run.set_threads(threads as usize).map_err(|e| core_failure(&format!("threads = {threads}"), e))?;
 
     let in_specs = sc.inputs();
     let outs = sc.outputs();
@@ -505,7 +512,7 @@ impl MaizeLab {
     fn rebuild(&mut self, log: &Logger) -> Result<Status, Failure> {
         self.built = None;
         self.dirty = true;
-        let (b, s) = build(&self.p, &mut self.inputs, &self.input_set, log)?;
+        let (b, s) = build(&self.p, self.threads, &mut self.inputs, &self.input_set, log)?;
         self.built = Some(b);
         self.dirty = false;
         Ok(s)
@@ -575,6 +582,7 @@ impl Model for MaizeLab {
             dirty: true,
             vtk: Vtk::default(),
             vtk_path_c: CString::default(),
+            threads: 0,
         }
     }
 
@@ -676,6 +684,7 @@ impl Model for MaizeLab {
             Slot::Seed => Ok(self.p.seed),
             Slot::MaxSubsteps => Ok(self.p.max_substeps),
             Slot::VtkEvery => Ok(self.vtk.every),
+            Slot::Threads => Ok(self.threads),
             _ => {
                 let b = self.built(mode, log)?;
                 match slot {
@@ -759,6 +768,17 @@ impl Model for MaizeLab {
                     )));
                 }
                 self.vtk.every = value;
+                Ok(())
+            }
+            Slot::Threads => {
+                if value < 0 {
+                    return Err(Failure::error(format!("threads = {value} rejected: it must be >= 0 (0 = one per core)")));
+                }
+                // Not a run parameter: no rebuild; a built run switches at once.
+                if let Some(b) = self.built.as_mut() {
+                    b.run.set_threads(value as usize).map_err(|e| core_failure(&format!("threads = {value}"), e))?;
+                }
+                self.threads = value;
                 Ok(())
             }
             s => Err(Failure::error(format!("internal: {s:?} is not a settable Integer"))),
@@ -892,7 +912,7 @@ impl Model for MaizeLab {
                 b.run.load_state(rb).map_err(|e| core_failure("cannot load the run state", e))?;
             } else {
                 let mut ins = inputs;
-                let (mut b, _) = build(&params, &mut ins, &input_set, log)?;
+                let (mut b, _) = build(&params, self.threads, &mut ins, &input_set, log)?;
                 b.run.load_state(rb).map_err(|e| core_failure("cannot load the run state", e))?;
                 new_built = Some(b);
             }

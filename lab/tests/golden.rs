@@ -48,15 +48,35 @@ fn current() -> String {
         record(&mut out, name, &run);
     }
     for &(name, steps) in EXPERIMENTS {
-        let s = maizedem_lab::load(name).unwrap_or_else(|e| panic!("{name}: {e}"));
-        let mut run = maizedem_lab::Run::build(&s).unwrap_or_else(|e| panic!("{name}: {e}"));
-        let h = run.dt() * (steps / 8) as f64;
-        for _ in 0..8 {
-            run.advance(h).unwrap_or_else(|e| panic!("{name}: {e}"));
-        }
-        record(&mut out, name, &run);
+        experiment(&mut out, name, steps, 1);
     }
     out
+}
+
+/// One entry of [`EXPERIMENTS`], stepped on `threads` threads.
+fn experiment(out: &mut String, name: &str, steps: u64, threads: usize) {
+    let s = maizedem_lab::load(name).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let mut run = maizedem_lab::Run::build(&s).unwrap_or_else(|e| panic!("{name}: {e}"));
+    run.set_threads(threads).unwrap();
+    let h = run.dt() * (steps / 8) as f64;
+    for _ in 0..8 {
+        run.advance(h).unwrap_or_else(|e| panic!("{name}: {e}"));
+    }
+    record(out, name, &run);
+}
+
+/// The experiments whose runs cover clumps on geometry (ED, EC), breakage (DC) and the
+/// plastic law (TB IN-1) end in their recorded one-thread state on two threads too.
+#[cfg(feature = "parallel")]
+#[test]
+fn on_two_threads_the_experiments_end_in_their_recorded_state() {
+    let recorded = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/golden/states.txt")).unwrap();
+    for &(name, steps) in EXPERIMENTS.iter().filter(|(n, _)| ["ED", "EC", "DC?internode=4", "TB?internode=1"].iter().any(|p| n.starts_with(p))) {
+        let mut now = String::new();
+        experiment(&mut now, name, steps, 2);
+        let want = recorded.lines().find(|l| l.starts_with(&format!("{name} |"))).unwrap_or_else(|| panic!("{name} is not recorded"));
+        assert_eq!(now.trim_end(), want, "{name} on two threads");
+    }
 }
 
 #[test]

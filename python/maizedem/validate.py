@@ -214,11 +214,12 @@ def stop_past(exp, end_m):
     return step_finished
 
 
-def run_one(fmu_path, spec, overrides="", fraction=1.0, vtk_dir=None, early_stop=True):
+def run_one(fmu_path, spec, overrides="", fraction=1.0, vtk_dir=None, early_stop=True, threads=1):
     """Simulate one experiment (with optional parameter `overrides`, "name=value;…", for
     `fraction` of its duration, writing VTK_FRAMES + 1 VTK frames into `vtk_dir` if given);
     returns its curves (numpy arrays) and metadata. `early_stop` ends SC, LC and TB runs
-    one sample past the end of their features (`stop_past`)."""
+    one sample past the end of their features (`stop_past`). The run steps on `threads`
+    threads (1: the workers already fill the cores; the results do not depend on it)."""
     t0 = time.time()
     start = {"overrides": overrides} if overrides else {}
     info = fmu.ScenarioInfo(fmu_path, spec, start)
@@ -230,6 +231,7 @@ def run_one(fmu_path, spec, overrides="", fraction=1.0, vtk_dir=None, early_stop
     # VTK runs go to the end: the frames cover the whole scenario
     end_m = feature_end_m(spec) if early_stop and not vtk_dir else None
     stop = stop_past(spec.split("?")[0], end_m) if end_m is not None else None
+    start = dict(start, threads=threads)
     res = fmu.simulate(fmu_path, spec, info.duration, samples=SAMPLES, outputs=outputs, start_values=start, step_finished=stop)
     curves = {"time": np.array(res["time"])}
     for o in outputs:

@@ -399,6 +399,43 @@ static void test_vtk(const char *dir) {
     CALL(maizedem_world_destroy(w));
 }
 
+/* Thread count: a new world steps on every core; 1, 2 and the default give bit-identical
+ * states after a run that breaks bonds (tensile_break). */
+static void test_threads(void) {
+    const unsigned counts[3] = {1, 2, 0};
+    uint8_t *states[3] = {NULL, NULL, NULL};
+    size_t sizes[3] = {0, 0, 0};
+    char what[256];
+    for (int k = 0; k < 3; k++) {
+        MaizedemWorld *w = NULL;
+        if (!CALL(maizedem_world_create("tensile_break", &w))) return;
+        uint32_t threads = 0;
+        CALL(maizedem_world_threads(w, &threads));
+        snprintf(what, sizeof what, "a new world steps on every core (threads = %u >= 1)", threads);
+        check(threads >= 1, what);
+        if (counts[k] != 0) {
+            CALL(maizedem_world_set_threads(w, counts[k]));
+            CALL(maizedem_world_threads(w, &threads));
+            snprintf(what, sizeof what, "set_threads(%u) -> threads = %u", counts[k], threads);
+            check(threads == counts[k], what);
+        }
+        double duration = 0.0;
+        CALL(maizedem_world_duration(w, &duration));
+        CALL(maizedem_world_advance_to(w, duration));
+        size_t written = 0;
+        CALL(maizedem_world_state_size(w, &sizes[k]));
+        states[k] = malloc(sizes[k]);
+        CALL(maizedem_world_save_state(w, states[k], sizes[k], &written));
+        CALL(maizedem_world_destroy(w));
+    }
+    for (int k = 1; k < 3; k++) {
+        snprintf(what, sizeof what, "threads %u gives the state of one thread, bit for bit", counts[k]);
+        check(sizes[k] == sizes[0] && memcmp(states[k], states[0], sizes[0]) == 0, what);
+    }
+    expect(maizedem_world_set_threads(NULL, 1), MAIZEDEM_ERROR_NULL, "set_threads(NULL world)");
+    for (int k = 0; k < 3; k++) free(states[k]);
+}
+
 int main(int argc, char **argv) {
     const char *root = argc > 1 ? argv[1] : ".";
     const char *scratch = argc > 2 ? argv[2] : NULL;
@@ -407,6 +444,7 @@ int main(int argc, char **argv) {
     test_cantilever_builtin();
     test_cantilever_text_and_overrides(root);
     test_errors();
+    test_threads();
     if (scratch) test_vtk(scratch);
     printf("%d passed, %d failed\n", g_passed, g_failed);
     return g_failed == 0 ? 0 : 1;

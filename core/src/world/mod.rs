@@ -242,7 +242,30 @@ impl<S: Storage> World<S> {
         self.materials.get(m as usize).ok_or(Error::InvalidIndex { store: Store::Materials, index: m as usize })
     }
 
+    /// Step on `threads` threads from now on (0: one per core; see
+    /// [`WorldConfig::threads`]). Results do not depend on it. Without the feature `parallel`
+    /// or the gather buffers the step stays on one thread, which [`Self::threads`] reports.
+    pub fn set_threads(&mut self, threads: usize) -> Result<()> {
+        #[cfg(feature = "parallel")]
+        {
+            let gather_present = !self.bond_rows.starts.is_empty();
+            self.pool = if gather_present { parallel::Pool::new(threads)? } else { None };
+        }
+        self.config.threads = threads;
+        Ok(())
+    }
+
     // ---------------------------------------------------------------- queries
+
+    /// Threads a step runs on (1 unless the feature `parallel`, the gather buffers and a
+    /// thread count above one are all present).
+    pub fn threads(&self) -> usize {
+        #[cfg(feature = "parallel")]
+        if let Some(p) = &self.pool {
+            return p.threads();
+        }
+        1
+    }
 
     /// Settings.
     pub fn config(&self) -> &WorldConfig {

@@ -34,6 +34,11 @@ impl Pool {
             .map_err(|_| Error::InvalidParameter { name: "threads", value: threads as f64 })
     }
 
+    /// Threads of the pool.
+    pub(super) fn threads(&self) -> usize {
+        self.0.current_num_threads()
+    }
+
     /// `f(k, &mut a[k], &mut b[k])` for every k (a and b of one length), in parallel; called
     /// inside `self.0.install`, so on this pool.
     fn zip<A: Send, B: Send>(&self, a: &mut [A], b: &mut [B], f: impl Fn(usize, &mut A, &mut B) + Sync) {

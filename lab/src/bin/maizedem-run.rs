@@ -7,6 +7,10 @@
 //! `--param NAME=VALUE` (repeatable) overrides a named parameter of the scenario before the
 //! build, as the FMU's parameters do (`--list-params` prints the names and values).
 //!
+//! `--threads N` steps on N threads (0: one per core; default 1); results do not depend on it.
+//! More than one needs the build feature `parallel` (`cargo run --release -p maizedem-lab
+//! --features parallel --bin maizedem-run -- ...`); without it the run says it uses one.
+//!
 //! `--vtk STEM` writes STEM_<k>_particles.vtk and STEM_<k>_bonds.vtk at `--frames` evenly
 //! spaced times (k = 0 is the start).
 
@@ -23,7 +27,7 @@ fn main() {
     let mut args = std::env::args().skip(1);
     let mut spec = None;
     let (mut prints, mut frames, mut vtk, mut csv) = (20usize, 20usize, None::<String>, None::<String>);
-    let (mut params, mut list_params) = (Vec::<(String, f64)>::new(), false);
+    let (mut params, mut list_params, mut threads) = (Vec::<(String, f64)>::new(), false, 1usize);
     while let Some(a) = args.next() {
         let mut value = |name: &str| args.next().unwrap_or_else(|| fail(format!("{name} needs a value")));
         match a.as_str() {
@@ -31,13 +35,14 @@ fn main() {
             "--frames" => frames = value("--frames").parse().unwrap_or_else(|_| fail("--frames takes a count")),
             "--vtk" => vtk = Some(value("--vtk")),
             "--csv" => csv = Some(value("--csv")),
+            "--threads" => threads = value("--threads").parse().unwrap_or_else(|_| fail("--threads takes a count (0 = one per core)")),
             "--param" => {
                 let kv = value("--param");
                 params.extend(RunSpec::parse_overrides(&kv).unwrap_or_else(|e| fail(format!("--param takes NAME=VALUE: {e}"))));
             }
             "--list-params" => list_params = true,
             "-h" | "--help" => {
-                println!("usage: maizedem-run SCENARIO [--prints N] [--vtk STEM] [--frames N] [--csv FILE] [--param NAME=VALUE]... [--list-params]");
+                println!("usage: maizedem-run SCENARIO [--prints N] [--vtk STEM] [--frames N] [--csv FILE] [--threads N] [--param NAME=VALUE]... [--list-params]");
                 return;
             }
             _ if spec.is_none() => spec = Some(a),
@@ -55,8 +60,16 @@ fn main() {
     println!("{}: {}", s.name(), s.description());
     let t0 = std::time::Instant::now();
     let mut run = Run::build(&s).unwrap_or_else(|e| fail(e));
+    run.set_threads(threads).unwrap_or_else(|e| fail(format!("--threads {threads}: {e}")));
     let w = run.world();
-    println!("particles {}, bonds {}, dt {:e} s, built in {:.2} s", w.particles().len(), w.bonds().len(), run.dt(), t0.elapsed().as_secs_f64());
+    println!(
+        "particles {}, bonds {}, dt {:e} s, {} thread(s), built in {:.2} s",
+        w.particles().len(),
+        w.bonds().len(),
+        run.dt(),
+        run.threads(),
+        t0.elapsed().as_secs_f64()
+    );
     let names: Vec<String> = run.output_names().to_vec();
     let mut csv_out = csv.map(|p| {
         let mut f = std::io::BufWriter::new(std::fs::File::create(&p).unwrap_or_else(|e| fail(format!("{p}: {e}"))));

@@ -184,6 +184,17 @@ impl Run {
         Ok(())
     }
 
+    /// Step on `threads` threads from now on (0: one per core). Results do not depend on
+    /// it; without the feature `parallel` the run stays on one thread.
+    pub fn set_threads(&mut self, threads: usize) -> Result<()> {
+        Ok(self.world.set_threads(threads)?)
+    }
+
+    /// Threads a step runs on.
+    pub fn threads(&self) -> usize {
+        self.world.threads()
+    }
+
     /// The world.
     pub fn world(&self) -> &World<Owned> {
         &self.world
