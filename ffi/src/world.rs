@@ -384,8 +384,9 @@ pub unsafe extern "C" fn maizedem_world_advance(world: *mut MaizedemWorld, h_s: 
     })
 }
 
-/// Advance until simulated time `t_s` (s). Not finite -> MAIZEDEM_ERROR_INVALID. Engine errors
-/// as for maizedem_world_step.
+/// Advance until simulated time `t_s` (s); the current time (within 1e-12 relative) does
+/// nothing. Not finite, or before the current time -> MAIZEDEM_ERROR_INVALID (the world is
+/// unchanged; load a saved state to go back). Engine errors as for maizedem_world_step.
 #[no_mangle]
 pub unsafe extern "C" fn maizedem_world_advance_to(world: *mut MaizedemWorld, t_s: f64) -> MaizedemStatus {
     guard_mut(world, |w| {

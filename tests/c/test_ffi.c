@@ -381,6 +381,11 @@ static void test_errors(void) {
     CALL(maizedem_world_advance(w, 2.5 * dt));
     CALL(maizedem_world_time(w, &t1));
     check(fabs((t1 - t0) - 2.5 * dt) < 1e-9 * dt + 1e-15, "advance(2.5 dt) moves time by 2.5 dt");
+    expect(maizedem_world_advance_to(w, t0), MAIZEDEM_ERROR_INVALID, "advance_to a time in the past");
+    CALL(maizedem_world_time(w, &t0));
+    check(t0 == t1, "  ... leaves the time where it was");
+    CALL(maizedem_world_advance_to(w, t1));
+    still_usable(w, "advance_to the past");
 
     test_state(w);
     CALL(maizedem_world_destroy(w));

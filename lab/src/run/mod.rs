@@ -119,10 +119,19 @@ impl Run {
         stepping::substeps(&mut self.world, &self.drives, &mut self.outputs, n, self.dt)
     }
 
-    /// Advance to time `t` (s) (no-op when already there).
+    /// Advance to time `t` (s) (no-op when already there, within 1e-12 relative). A time
+    /// before the current one is refused: time only runs forward (restore a saved state to
+    /// go back).
     pub fn advance_to(&mut self, t: f64) -> Result<()> {
-        let h = t - self.world.time();
-        if h <= 1e-12 * t.abs().max(1e-300) {
+        let now = self.world.time();
+        let h = t - now;
+        let tolerance = 1e-12 * t.abs().max(now.abs()).max(1e-300);
+        if h < -tolerance {
+            return Err(LabError::Invalid(format!(
+                "advance_to t = {t:e} s is before the current time {now:e} s: time only runs forward (restore a saved state to go back)"
+            )));
+        }
+        if h <= tolerance {
             return Ok(());
         }
         self.advance(h)
@@ -258,6 +267,23 @@ running_max = "acquired_speed"
         let expected = g * h * (100.0 + 101.0 / 2.0);
         assert!((run.output(acquired).unwrap() - expected).abs() < 1e-12 * expected, "{} vs {expected}", run.output(acquired).unwrap());
         assert!((run.output(peak).unwrap() - expected).abs() < 1e-12 * expected);
+    }
+
+    /// Time runs forward only: the past is refused and leaves the run where it was; the
+    /// present is a no-op; the future is reached to the step.
+    #[test]
+    fn advance_to_refuses_the_past() {
+        let mut run = super::Run::build(&Scenario::from_toml_str(FALL).unwrap()).unwrap();
+        run.advance_to(0.005).unwrap();
+        let (t, hash) = (run.time(), run.world().state_hash());
+        assert!((t - 0.005).abs() < 1e-12, "{t}");
+        let err = run.advance_to(0.004).err().expect("the past is refused");
+        assert!(matches!(err, crate::LabError::Invalid(_)) && err.to_string().contains("before the current time"), "{err}");
+        assert_eq!((run.time(), run.world().state_hash()), (t, hash));
+        run.advance_to(t).unwrap();
+        assert_eq!(run.world().state_hash(), hash, "the present is a no-op");
+        run.advance_to(0.0071).unwrap();
+        assert!((run.time() - 0.0071).abs() < 1e-12);
     }
 
     #[test]
