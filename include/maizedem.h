@@ -292,6 +292,20 @@ enum MaizedemStatus maizedem_world_load_state(struct MaizedemWorld *world,
 enum MaizedemStatus maizedem_world_write_vtk(const struct MaizedemWorld *world, const char *stem);
 
 /**
+ * Set the bytes that the buffers of each world created from now on (on any thread) may
+ * take; 0 restores the default, half the machine's physical memory. A scenario that needs
+ * more is refused at creation with MAIZEDEM_ERROR_CAPACITY, naming both figures, before
+ * anything is allocated; an allocation the system refuses is MAIZEDEM_ERROR_CAPACITY too,
+ * never an abort. Existing worlds keep what they have.
+ */
+enum MaizedemStatus maizedem_set_memory_budget(uint64_t bytes);
+
+/**
+ * The memory budget in force for new worlds (bytes; the default resolved), into `*out`.
+ */
+enum MaizedemStatus maizedem_memory_budget(uint64_t *out);
+
+/**
  * Version of the maizedem library, e.g. "0.1.0". Static string; never NULL.
  */
 const char *maizedem_version(void);
@@ -417,8 +431,9 @@ enum MaizedemStatus maizedem_world_step(struct MaizedemWorld *world, uint64_t n)
 enum MaizedemStatus maizedem_world_advance(struct MaizedemWorld *world, double h_s);
 
 /**
- * Advance until simulated time `t_s` (s). Not finite -> MAIZEDEM_ERROR_INVALID. Engine errors
- * as for maizedem_world_step.
+ * Advance until simulated time `t_s` (s); the current time (within 1e-12 relative) does
+ * nothing. Not finite, or before the current time -> MAIZEDEM_ERROR_INVALID (the world is
+ * unchanged; load a saved state to go back). Engine errors as for maizedem_world_step.
  */
 enum MaizedemStatus maizedem_world_advance_to(struct MaizedemWorld *world, double t_s);
 

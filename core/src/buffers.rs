@@ -33,7 +33,8 @@ impl Capacity {
         (2 * self.particles).max(64).next_power_of_two()
     }
 
-    /// Bytes of the buffers per particle, bond and contact slot, and in total.
+    /// Bytes of the buffers per particle, bond and contact slot, and in total. Saturates at
+    /// `usize::MAX` instead of overflowing (a capacity read from a file may be absurd).
     pub fn bytes(&self) -> MemoryReport {
         use core::mem::size_of;
         let per_particle = size_of::<Particle>() + size_of::<Vec3>() + size_of::<u32>() + size_of::<[i32; 3]>() + size_of::<[f64; 2]>();
@@ -41,15 +42,19 @@ impl Capacity {
         let per_contact = 2 * size_of::<Pair>();
         let per_geometry_contact = 2 * size_of::<WallPair>();
         let gather = self.gather_bytes();
-        let total = gather
-            + per_particle * self.particles
-            + 2 * size_of::<u32>() * self.cell_buckets()
-            + size_of::<Clump>() * self.clumps
-            + per_bond * self.bonds
-            + per_contact * self.contacts
-            + per_geometry_contact * self.geometry_contacts
-            + size_of::<GeometryBody>() * self.geometry_bodies
-            + size_of::<ShapeEntry>() * self.shapes;
+        let total = [
+            gather,
+            per_particle.saturating_mul(self.particles),
+            (2 * size_of::<u32>()).saturating_mul(self.cell_buckets()),
+            size_of::<Clump>().saturating_mul(self.clumps),
+            per_bond.saturating_mul(self.bonds),
+            per_contact.saturating_mul(self.contacts),
+            per_geometry_contact.saturating_mul(self.geometry_contacts),
+            size_of::<GeometryBody>().saturating_mul(self.geometry_bodies),
+            size_of::<ShapeEntry>().saturating_mul(self.shapes),
+        ]
+        .iter()
+        .fold(0usize, |a, &b| a.saturating_add(b));
         MemoryReport { per_particle, per_bond, per_contact, per_geometry_contact, gather, total }
     }
 
@@ -60,8 +65,20 @@ impl Capacity {
             return 0;
         }
         use core::mem::size_of;
-        let rows = 2 * size_of::<u32>() * (self.particles + 1);
-        rows + (size_of::<BondLoad>() + 2 * size_of::<u32>()) * self.bonds + (size_of::<PairLoad>() + 2 * size_of::<u32>()) * self.contacts
+        let rows = (2 * size_of::<u32>()).saturating_mul(self.particles.saturating_add(1));
+        rows.saturating_add((size_of::<BondLoad>() + 2 * size_of::<u32>()).saturating_mul(self.bonds))
+            .saturating_add((size_of::<PairLoad>() + 2 * size_of::<u32>()).saturating_mul(self.contacts))
+    }
+
+    /// Refuse a capacity whose buffers would take more than `budget` bytes, before anything
+    /// is allocated: [`Error::CapacityExceeded`] of [`Store::Memory`](crate::error::Store)
+    /// naming both figures.
+    pub fn check_memory(&self, budget: usize) -> crate::Result<()> {
+        let needed = self.bytes().total;
+        if needed > budget {
+            return Err(crate::Error::CapacityExceeded { store: crate::error::Store::Memory, capacity: budget, needed });
+        }
+        Ok(())
     }
 }
 
@@ -134,33 +151,57 @@ pub struct WorldBuffers<S: Storage> {
 
 #[cfg(feature = "alloc")]
 impl WorldBuffers<crate::storage::Owned> {
-    /// Allocate every buffer once for capacity `c`.
+    /// Allocate every buffer once for capacity `c`; aborts the process if the memory is not
+    /// there, as `Vec` does. An embedder that must survive that (a library, an FMU) uses
+    /// [`Self::try_with_capacity`] behind [`Capacity::check_memory`].
     pub fn with_capacity(c: &Capacity) -> Self {
-        use alloc::vec;
+        Self::try_with_capacity(c).unwrap_or_else(|e| panic!("WorldBuffers::with_capacity: {e}"))
+    }
+
+    /// Allocate every buffer once for capacity `c`, by fallible reservation: a refused
+    /// allocation is [`Error::CapacityExceeded`](crate::Error) of
+    /// [`Store::Memory`](crate::error::Store) (`capacity` 0, `needed` the bytes asked for),
+    /// never an abort. (With memory overcommit the kernel may grant more than it can back:
+    /// check the total against a budget first.)
+    pub fn try_with_capacity(c: &Capacity) -> crate::Result<Self> {
         // The gather buffers only with the feature `parallel`.
         let g = |n: usize| if cfg!(feature = "parallel") { n } else { 0 };
-        WorldBuffers {
-            particles: vec![Particle::EMPTY; c.particles].into_boxed_slice(),
-            reference_positions: vec![Vec3::zeros(); c.particles].into_boxed_slice(),
-            particle_scratch: vec![[0.0; 2]; c.particles].into_boxed_slice(),
-            cell_starts: vec![0u32; c.cell_buckets() + 1].into_boxed_slice(),
-            cell_entries: vec![0u32; c.particles].into_boxed_slice(),
-            cell_coords: vec![[0i32; 3]; c.particles].into_boxed_slice(),
-            clumps: vec![Clump::EMPTY; c.clumps].into_boxed_slice(),
-            bonds: vec![Bond::EMPTY; c.bonds].into_boxed_slice(),
-            bond_order: vec![0u32; c.bonds].into_boxed_slice(),
-            pairs: vec![Pair::EMPTY; c.contacts].into_boxed_slice(),
-            pairs_scratch: vec![Pair::EMPTY; c.contacts].into_boxed_slice(),
-            wall_pairs: vec![WallPair::EMPTY; c.geometry_contacts].into_boxed_slice(),
-            wall_pairs_scratch: vec![WallPair::EMPTY; c.geometry_contacts].into_boxed_slice(),
-            geometry_bodies: vec![GeometryBody::EMPTY; c.geometry_bodies].into_boxed_slice(),
-            shapes: vec![ShapeEntry::EMPTY; c.shapes].into_boxed_slice(),
-            bond_loads: vec![BondLoad::EMPTY; g(c.bonds)].into_boxed_slice(),
-            pair_loads: vec![PairLoad::EMPTY; g(c.contacts)].into_boxed_slice(),
-            bond_rows: vec![0u32; g(c.particles + 1)].into_boxed_slice(),
-            bond_entries: vec![0u32; g(2 * c.bonds)].into_boxed_slice(),
-            pair_rows: vec![0u32; g(c.particles + 1)].into_boxed_slice(),
-            pair_entries: vec![0u32; g(2 * c.contacts)].into_boxed_slice(),
-        }
+        let twice = |n: usize| n.checked_mul(2).ok_or(crate::Error::CapacityExceeded { store: crate::error::Store::Memory, capacity: 0, needed: usize::MAX });
+        Ok(WorldBuffers {
+            particles: try_buf(Particle::EMPTY, c.particles)?,
+            reference_positions: try_buf(Vec3::zeros(), c.particles)?,
+            particle_scratch: try_buf([0.0; 2], c.particles)?,
+            cell_starts: try_buf(0u32, c.cell_buckets().saturating_add(1))?,
+            cell_entries: try_buf(0u32, c.particles)?,
+            cell_coords: try_buf([0i32; 3], c.particles)?,
+            clumps: try_buf(Clump::EMPTY, c.clumps)?,
+            bonds: try_buf(Bond::EMPTY, c.bonds)?,
+            bond_order: try_buf(0u32, c.bonds)?,
+            pairs: try_buf(Pair::EMPTY, c.contacts)?,
+            pairs_scratch: try_buf(Pair::EMPTY, c.contacts)?,
+            wall_pairs: try_buf(WallPair::EMPTY, c.geometry_contacts)?,
+            wall_pairs_scratch: try_buf(WallPair::EMPTY, c.geometry_contacts)?,
+            geometry_bodies: try_buf(GeometryBody::EMPTY, c.geometry_bodies)?,
+            shapes: try_buf(ShapeEntry::EMPTY, c.shapes)?,
+            bond_loads: try_buf(BondLoad::EMPTY, g(c.bonds))?,
+            pair_loads: try_buf(PairLoad::EMPTY, g(c.contacts))?,
+            bond_rows: try_buf(0u32, g(c.particles.saturating_add(1)))?,
+            bond_entries: try_buf(0u32, g(twice(c.bonds)?))?,
+            pair_rows: try_buf(0u32, g(c.particles.saturating_add(1)))?,
+            pair_entries: try_buf(0u32, g(twice(c.contacts)?))?,
+        })
     }
+}
+
+/// `n` copies of `value` in a boxed slice, or the memory error if the allocator refuses.
+#[cfg(feature = "alloc")]
+fn try_buf<T: Clone>(value: T, n: usize) -> crate::Result<alloc::boxed::Box<[T]>> {
+    let mut v = alloc::vec::Vec::new();
+    v.try_reserve_exact(n).map_err(|_| crate::Error::CapacityExceeded {
+        store: crate::error::Store::Memory,
+        capacity: 0,
+        needed: n.saturating_mul(core::mem::size_of::<T>()),
+    })?;
+    v.resize(n, value);
+    Ok(v.into_boxed_slice())
 }

@@ -28,6 +28,9 @@ pub enum Store {
     BondClasses,
     /// A state snapshot buffer.
     State,
+    /// Bytes of a world's buffers, against a memory budget (`capacity` 0: the allocator
+    /// refused them).
+    Memory,
 }
 
 /// Errors returned by the core.
@@ -89,6 +92,15 @@ pub enum TimeStepCriterion {
 impl fmt::Display for Error {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
+            Error::CapacityExceeded { store: Store::Memory, capacity: 0, needed } => {
+                write!(f, "out of memory: the allocator refused {needed} bytes ({:.3} GB) for the world's buffers", *needed as f64 * 1e-9)
+            }
+            Error::CapacityExceeded { store: Store::Memory, capacity, needed } => write!(
+                f,
+                "memory budget exceeded: the world's buffers need {needed} bytes ({:.3} GB) but the budget is {capacity} bytes ({:.3} GB)",
+                *needed as f64 * 1e-9,
+                *capacity as f64 * 1e-9
+            ),
             Error::CapacityExceeded { store, capacity, needed } => write!(
                 f,
                 "capacity exceeded: {store:?} needs {needed} entries but capacity is {capacity}"

@@ -4,6 +4,7 @@
 use std::cell::Cell;
 use std::ffi::{c_char, c_int, CStr, CString};
 use std::panic::catch_unwind;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::OnceLock;
 
 use maizedem_lab::spec::Source;
@@ -50,7 +51,7 @@ pub struct MaizedemWorld {
 impl MaizedemWorld {
     pub(crate) fn build(scenario: Scenario) -> FfiResult<MaizedemWorld> {
         let checks = verify::checks(&scenario).map_err(Fail::from);
-        let mut run = Run::build(&scenario)?;
+        let mut run = Run::build_within(&scenario, memory_budget())?;
         // A new world steps on every core (maizedem_world_set_threads changes it).
         run.set_threads(0)?;
         let inputs: Vec<Named> = scenario
@@ -164,6 +165,38 @@ pub(crate) fn create(out: *mut *mut MaizedemWorld, source: impl FnOnce() -> FfiR
 }
 
 // ------------------------------------------------------------------ library
+
+/// Bytes a new world's buffers may take (0: [`maizedem_lab::default_memory_budget`]).
+static MEMORY_BUDGET: AtomicU64 = AtomicU64::new(0);
+
+fn memory_budget() -> usize {
+    match MEMORY_BUDGET.load(Ordering::Relaxed) {
+        0 => maizedem_lab::default_memory_budget(),
+        b => usize::try_from(b).unwrap_or(usize::MAX),
+    }
+}
+
+/// Set the bytes that the buffers of each world created from now on (on any thread) may
+/// take; 0 restores the default, half the machine's physical memory. A scenario that needs
+/// more is refused at creation with MAIZEDEM_ERROR_CAPACITY, naming both figures, before
+/// anything is allocated; an allocation the system refuses is MAIZEDEM_ERROR_CAPACITY too,
+/// never an abort. Existing worlds keep what they have.
+#[no_mangle]
+pub extern "C" fn maizedem_set_memory_budget(bytes: u64) -> MaizedemStatus {
+    guard(|| {
+        MEMORY_BUDGET.store(bytes, Ordering::Relaxed);
+        Ok(())
+    })
+}
+
+/// The memory budget in force for new worlds (bytes; the default resolved), into `*out`.
+#[no_mangle]
+pub unsafe extern "C" fn maizedem_memory_budget(out: *mut u64) -> MaizedemStatus {
+    guard(|| {
+        *arg_out(out, "out")? = memory_budget() as u64;
+        Ok(())
+    })
+}
 
 /// Version of the maizedem library, e.g. "0.1.0". Static string; never NULL.
 #[no_mangle]

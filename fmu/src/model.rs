@@ -94,6 +94,8 @@ pub enum Slot {
     VtkEvery,
     /// threads (Integer parameter)
     Threads,
+    /// memory_budget_mb (Integer parameter)
+    MemoryBudget,
     /// input_k (0-based)
     Input(u8),
     /// STD_REAL[k]
@@ -163,7 +165,7 @@ macro_rules! probe {
 
 /// The variable table: the one source of truth of modelDescription.xml, the documentation
 /// and the value-reference dispatch. Sorted by value reference.
-pub static VARIABLES: [Variable<Slot>; 89] = [
+pub static VARIABLES: [Variable<Slot>; 90] = [
     var("scenario", 0, T::String, C::Parameter, V::Fixed, EX, Start::String(DEFAULT_SCENARIO), None,
         "built-in scenario name (cantilever, cantilever_stubby, axial_bar, torsion_bar, tensile_break, hertz_impact, incline, rigid_rotation) or path to a scenario .toml file", Slot::Scenario),
     var("overrides", 1, T::String, C::Parameter, V::Fixed, EX, Start::String(""),
@@ -180,6 +182,8 @@ pub static VARIABLES: [Variable<Slot>; 89] = [
         "write a VTK frame every N-th fmi2DoStep (N >= 1; only with vtk_path set)", Slot::VtkEvery),
     var("threads", 7, T::Integer, C::Parameter, V::Fixed, EX, Start::Integer(0), None,
         "threads each fmi2DoStep steps on: 0 = one per core (default), 1 = the caller's thread; results are bit-identical for every count. Give 1 when several FMU instances run in parallel", Slot::Threads),
+    var("memory_budget_mb", 8, T::Integer, C::Parameter, V::Fixed, EX, Start::Integer(0), None,
+        "megabytes (1e6 bytes) the scenario's world buffers may take, checked before anything is allocated (over it: fmi2Error naming both figures); 0 = half the machine's physical memory", Slot::MemoryBudget),
     input!("input_1", 100, 0),
     input!("input_2", 101, 1),
     input!("input_3", 102, 2),
@@ -341,6 +345,8 @@ pub struct MaizeLab {
     vtk_path_c: CString,
     /// Threads a step runs on (not part of `Params`: it does not change the run).
     threads: i32,
+    /// Memory budget of a build (MB; 0 = the default; not part of `Params` either).
+    memory_budget_mb: i32,
 }
 
 /// VTK output settings and progress.
@@ -395,7 +401,14 @@ fn run_spec(p: &Params) -> Result<RunSpec, Failure> {
     })
 }
 
-fn build(p: &Params, threads: i32, inputs: &mut [f64; INPUT_SLOTS], set: &[bool; INPUT_SLOTS], log: &Logger) -> Result<(Built, Status), Failure> {
+/// What a build may use: threads and the memory budget (bytes).
+#[derive(Clone, Copy, Debug)]
+struct Limits {
+    threads: i32,
+    memory_budget: usize,
+}
+
+fn build(p: &Params, limits: Limits, inputs: &mut [f64; INPUT_SLOTS], set: &[bool; INPUT_SLOTS], log: &Logger) -> Result<(Built, Status), Failure> {
     let sc = run_spec(p)?.scenario().map_err(|e| core_failure(&format!("scenario '{}'", p.scenario), e))?;
     let name = sc.name().to_string();
     let mut status = Status::Ok;
@@ -407,8 +420,8 @@ fn build(p: &Params, threads: i32, inputs: &mut [f64; INPUT_SLOTS], set: &[bool;
             Vec::new()
         }
     };
-    let mut run = Run::build(&sc).map_err(|e| core_failure(&format!("scenario '{name}' cannot be built"), e))?;
-    run.set_threads(threads as usize).map_err(|e| core_failure(&format!("threads = {threads}"), e))?;
+    let mut run = Run::build_within(&sc, limits.memory_budget).map_err(|e| core_failure(&format!("scenario '{name}' cannot be built"), e))?;
+    run.set_threads(limits.threads as usize).map_err(|e| core_failure(&format!("threads = {}", limits.threads), e))?;
 
     let in_specs = sc.inputs();
     let outs = sc.outputs();
@@ -512,10 +525,19 @@ impl MaizeLab {
     fn rebuild(&mut self, log: &Logger) -> Result<Status, Failure> {
         self.built = None;
         self.dirty = true;
-        let (b, s) = build(&self.p, self.threads, &mut self.inputs, &self.input_set, log)?;
+        let (b, s) = build(&self.p, self.limits(), &mut self.inputs, &self.input_set, log)?;
         self.built = Some(b);
         self.dirty = false;
         Ok(s)
+    }
+
+    /// Threads and memory budget of the next build.
+    fn limits(&self) -> Limits {
+        let memory_budget = match self.memory_budget_mb {
+            0 => maizedem_lab::default_memory_budget(),
+            mb => (mb as usize).saturating_mul(1_000_000),
+        };
+        Limits { threads: self.threads, memory_budget }
     }
 
     /// The built run, rebuilt first in initialization mode if parameters changed.
@@ -583,6 +605,7 @@ impl Model for MaizeLab {
             vtk: Vtk::default(),
             vtk_path_c: CString::default(),
             threads: 0,
+            memory_budget_mb: 0,
         }
     }
 
@@ -685,6 +708,7 @@ impl Model for MaizeLab {
             Slot::MaxSubsteps => Ok(self.p.max_substeps),
             Slot::VtkEvery => Ok(self.vtk.every),
             Slot::Threads => Ok(self.threads),
+            Slot::MemoryBudget => Ok(self.memory_budget_mb),
             _ => {
                 let b = self.built(mode, log)?;
                 match slot {
@@ -779,6 +803,14 @@ impl Model for MaizeLab {
                     b.run.set_threads(value as usize).map_err(|e| core_failure(&format!("threads = {value}"), e))?;
                 }
                 self.threads = value;
+                Ok(())
+            }
+            Slot::MemoryBudget => {
+                if value < 0 {
+                    return Err(Failure::error(format!("memory_budget_mb = {value} rejected: it must be >= 0 (0 = half the physical memory)")));
+                }
+                // Applies to the next build (a built run keeps what it has).
+                self.memory_budget_mb = value;
                 Ok(())
             }
             s => Err(Failure::error(format!("internal: {s:?} is not a settable Integer"))),
@@ -912,7 +944,7 @@ impl Model for MaizeLab {
                 b.run.load_state(rb).map_err(|e| core_failure("cannot load the run state", e))?;
             } else {
                 let mut ins = inputs;
-                let (mut b, _) = build(&params, self.threads, &mut ins, &input_set, log)?;
+                let (mut b, _) = build(&params, self.limits(), &mut ins, &input_set, log)?;
                 b.run.load_state(rb).map_err(|e| core_failure("cannot load the run state", e))?;
                 new_built = Some(b);
             }

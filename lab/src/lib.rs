@@ -21,7 +21,7 @@ pub mod verify;
 
 pub use catalogue::load;
 pub use error::LabError;
-pub use run::Run;
+pub use run::{default_memory_budget, Run};
 pub use scenario::{InputSpec, OutputSpec, ParameterInfo, Scenario};
 pub use spec::RunSpec;
 pub use verify::Check;

@@ -441,6 +441,29 @@ static void test_threads(void) {
     for (int k = 0; k < 3; k++) free(states[k]);
 }
 
+/* The memory budget: a chain of 1e11 spheres (27 TB of buffers) and a stalk over a 1 MB budget
+ * are refused with MAIZEDEM_ERROR_CAPACITY naming the budget, not an abort of this process. */
+static void test_memory_budget(void) {
+    char toml[2048], what[256];
+    const char *at = strstr(CAPACITY_TOML, "count = 4\n");
+    snprintf(toml, sizeof toml, "%.*scount = 100000000000\n%s", (int)(at - CAPACITY_TOML), CAPACITY_TOML,
+             at + strlen("count = 4\n"));
+    uint64_t budget = 0;
+    CALL(maizedem_memory_budget(&budget));
+    snprintf(what, sizeof what, "the default budget (%.2f GB) is above 64 MB", budget * 1e-9);
+    check(budget > (64u << 20), what);
+    MaizedemWorld *x = NULL;
+    expect(maizedem_world_create_from_text(toml, &x), MAIZEDEM_ERROR_CAPACITY, "a chain of 1e11 spheres");
+    check(x == NULL && strstr(maizedem_last_error_message(), "memory budget") != NULL, "  ... no world, and the message names the memory budget");
+    CALL(maizedem_set_memory_budget(1u << 20));
+    expect(maizedem_world_create("SC?internode=4", &x), MAIZEDEM_ERROR_CAPACITY, "a stalk sample over a 1 MB budget");
+    check(x == NULL, "  ... no world");
+    CALL(maizedem_set_memory_budget(0));
+    CALL(maizedem_memory_budget(&budget));
+    check(budget > (64u << 20), "budget 0 restores the default");
+    if (CALL(maizedem_world_create("SC?internode=4", &x))) CALL(maizedem_world_destroy(x));
+}
+
 int main(int argc, char **argv) {
     const char *root = argc > 1 ? argv[1] : ".";
     const char *scratch = argc > 2 ? argv[2] : NULL;
@@ -450,6 +473,7 @@ int main(int argc, char **argv) {
     test_cantilever_text_and_overrides(root);
     test_errors();
     test_threads();
+    test_memory_budget();
     if (scratch) test_vtk(scratch);
     printf("%d passed, %d failed\n", g_passed, g_failed);
     return g_failed == 0 ? 0 : 1;

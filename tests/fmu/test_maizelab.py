@@ -480,6 +480,28 @@ def test_capacity_exceeded_at_build_is_an_error(make, vr):
     assert inst.logged("capacity exceeded", "Bonds", status=ERROR)
 
 
+def test_memory_over_the_budget_is_an_error_not_an_abort(make, vr):
+    # 1e11 spheres: refused against the default budget, before anything is allocated
+    inst = make()
+    inst.setString([vr["scenario"]], [str(SCENARIOS / "huge_chain.toml")])
+    inst.setupExperiment(startTime=0.0)
+    assert status_of(inst.enterInitializationMode) == ERROR
+    assert inst.logged("memory budget exceeded", "GB", status=ERROR)
+    # a real stalk sample over a 1 MB budget; within the default it builds
+    small = make()
+    small.setString([vr["scenario"]], ["SC?internode=4"])
+    assert status_of(small.setInteger, [vr["memory_budget_mb"]], [-1]) == ERROR
+    small.reset()
+    small.setString([vr["scenario"]], ["SC?internode=4"])
+    small.setInteger([vr["memory_budget_mb"]], [1])
+    small.setupExperiment(startTime=0.0)
+    assert status_of(small.enterInitializationMode) == ERROR
+    assert small.logged("memory budget exceeded", "budget is 1000000 bytes", status=ERROR)
+    small.reset()
+    small.setInteger([vr["memory_budget_mb"]], [0])
+    init(small, vr, "SC?internode=4")
+
+
 def test_capacity_exceeded_during_a_step_is_discarded(make, vr):
     inst = make()
     init(inst, vr, str(SCENARIOS / "geometry_capacity.toml"))

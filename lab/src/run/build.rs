@@ -99,7 +99,11 @@ fn shape_count(g: &GeometryDef) -> usize {
 /// particle, clump, body and shape counts are exact, bonds are counted (formation is
 /// retried once with the number it reports), and contact lists get 16 and 8 slots per
 /// particle.
-pub(super) fn build(s: &Scenario) -> Result<Built> {
+///
+/// The buffers must fit in `memory_budget` bytes ([`Capacity::check_memory`]), checked
+/// before anything is allocated, and are allocated fallibly: a scenario asking for more
+/// gets an error, never an abort of the host process.
+pub(super) fn build(s: &Scenario, memory_budget: usize) -> Result<Built> {
     let f = s.file();
     let particles: usize = f.spheres.len() + f.chains.iter().map(|c| c.count).sum::<usize>() + f.clumps.iter().map(|c| c.spheres.len()).sum::<usize>();
     let explicit_bonds = f.bonds.explicit.len() + f.chains.iter().filter(|c| c.bond_class.is_some()).map(|c| c.count.saturating_sub(1)).sum::<usize>();
@@ -113,12 +117,26 @@ pub(super) fn build(s: &Scenario) -> Result<Built> {
         geometry_bodies: f.geometry.len(),
         shapes: f.geometry.iter().map(shape_count).sum(),
     };
+    cap.check_memory(memory_budget)?;
     match build_with(s, &cap) {
         Err(LabError::Core(CoreError::CapacityExceeded { store: Store::Bonds, needed, .. })) if f.capacity.bonds.is_none() => {
             cap.bonds = needed;
+            cap.check_memory(memory_budget)?;
             build_with(s, &cap)
         }
         other => other,
+    }
+}
+
+/// What a run may take for its world's buffers unless told otherwise: half the machine's
+/// physical memory (Linux: `MemTotal` of /proc/meminfo), 4 GiB where that cannot be read.
+pub fn default_memory_budget() -> usize {
+    let total_kb = std::fs::read_to_string("/proc/meminfo").ok().and_then(|t| {
+        t.lines().find_map(|l| l.strip_prefix("MemTotal:").and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<u64>().ok()))
+    });
+    match total_kb {
+        Some(kb) => usize::try_from(kb.saturating_mul(1024) / 2).unwrap_or(usize::MAX),
+        None => 4 << 30,
     }
 }
 
@@ -137,7 +155,7 @@ fn build_with(s: &Scenario, cap: &Capacity) -> Result<Built> {
         contact_law: ContactLawKind::HertzMindlin,
         threads: 1,
     };
-    let mut w = World::new(WorldBuffers::with_capacity(cap), config)?;
+    let mut w = World::new(WorldBuffers::try_with_capacity(cap)?, config)?;
     let mut names = Names {
         particles: BTreeMap::new(),
         chains: BTreeMap::new(),

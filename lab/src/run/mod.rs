@@ -14,6 +14,7 @@ use crate::error::{LabError, Result};
 use crate::scenario::Scenario;
 use bindings::{Inputs, Outputs};
 use stepping::RigidDrive;
+pub use build::default_memory_budget;
 
 /// A running scenario.
 pub struct Run {
@@ -31,7 +32,15 @@ impl Run {
     /// retried once with the number it reports), and contact lists get 16 and 8 slots per
     /// particle.
     pub fn build(scenario: &Scenario) -> Result<Run> {
-        let b = build::build(scenario)?;
+        Self::build_within(scenario, build::default_memory_budget())
+    }
+
+    /// [`Self::build`] with the world's buffers limited to `memory_budget` bytes (checked
+    /// before anything is allocated; over it → the core's `CapacityExceeded` of
+    /// `Store::Memory`, naming both figures). [`Self::build`] allows
+    /// [`default_memory_budget`].
+    pub fn build_within(scenario: &Scenario, memory_budget: usize) -> Result<Run> {
+        let b = build::build(scenario, memory_budget)?;
         let mut run = Run { world: b.world, inputs: b.inputs, outputs: b.outputs, drives: b.drives, dt: b.dt };
         for k in 0..run.inputs.targets.len() {
             run.inputs.apply(&mut run.world, k)?;
@@ -284,6 +293,21 @@ running_max = "acquired_speed"
         assert_eq!(run.world().state_hash(), hash, "the present is a no-op");
         run.advance_to(0.0071).unwrap();
         assert!((run.time() - 0.0071).abs() < 1e-12);
+    }
+
+    /// A chain of 1e11 spheres (27 TB of buffers) is refused by the memory budget before
+    /// anything is allocated; a small budget refuses a small world, and the default admits it.
+    #[test]
+    fn a_world_over_the_memory_budget_is_refused_before_allocation() {
+        use maizedem_core::{Error as CoreError, Store};
+        let huge = format!("{FALL}[[chain]]\nname = \"row\"\nstart = [0.0, 0.0, 0.0]\ndirection = [1.0, 0.0, 0.0]\ncount = 100000000000\nradius = 1.0e-3\nspacing = 2.0e-3\nmaterial = \"grain\"\n");
+        let err = super::Run::build(&Scenario::from_toml_str(&huge).unwrap()).err().expect("refused");
+        let crate::LabError::Core(CoreError::CapacityExceeded { store: Store::Memory, capacity, needed }) = err else { panic!("{err}") };
+        assert!(needed > 10_000_000_000_000 && capacity == super::default_memory_budget(), "{err}");
+        assert!(err.to_string().contains("memory budget exceeded"), "{err}");
+        let small = Scenario::from_toml_str(FALL).unwrap();
+        assert!(matches!(super::Run::build_within(&small, 100), Err(crate::LabError::Core(CoreError::CapacityExceeded { store: Store::Memory, capacity: 100, .. }))));
+        assert!(super::Run::build(&small).is_ok());
     }
 
     #[test]
