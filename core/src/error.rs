@@ -109,9 +109,10 @@ impl fmt::Display for Error {
                 f,
                 "time step {dt:e} s is above the stability limit {limit:e} s ({criterion:?})"
             ),
-            Error::InvalidParameter { name, value } => {
-                write!(f, "invalid parameter {name} = {value}")
-            }
+            Error::InvalidParameter { name, value } => match allowed_range(name) {
+                Some(range) => write!(f, "invalid parameter {name} = {value}: it must be {range}"),
+                None => write!(f, "invalid parameter {name} = {value}"),
+            },
             Error::InvalidIndex { store, index } => write!(f, "no {store:?} entry with index {index}"),
             Error::NonFiniteState { particle } => {
                 write!(f, "state became non-finite at particle {particle}; step not committed")
@@ -123,6 +124,44 @@ impl fmt::Display for Error {
 
 #[cfg(feature = "std")]
 impl std::error::Error for Error {}
+
+/// What the parameter `name` of an [`Error::InvalidParameter`] must be: the one table of the
+/// ranges the core's checks apply, for the error's message (`core/tests/errors.rs` checks
+/// that every name the core uses is listed).
+pub fn allowed_range(name: &str) -> Option<&'static str> {
+    Some(match name {
+        "material.youngs_modulus" | "bond.youngs_modulus" => "finite and > 0 (Pa)",
+        "material.density" | "clump.density" => "finite and > 0 (kg/m³)",
+        "material.poisson_ratio" | "bond.poisson_ratio" => "in (−1, 0.5)",
+        "interaction.restitution" => "in (0, 1]",
+        "interaction.static_friction" | "interaction.rolling_friction" => "finite and ≥ 0",
+        "interaction.modulus_scale" => "finite and > 0",
+        "sphere.radius" | "clump.radius" => "finite and > 0 (m)",
+        "clump.mass" => "finite and > 0 (kg)",
+        "clump.members" => "at least one member sphere, with one radius per centre",
+        "sphere.state" | "clump.centre" | "clump.velocity" | "geometry.state" | "geometry.position" | "geometry.velocity" | "gravity"
+        | "external_load" | "kinematics" => "finite in every component",
+        "sphere.motion" | "clump.motion" => "a motion a free or held particle can have (a clump member moves with its clump)",
+        "kinematics.clump_member" => "a particle that is not a clump member (prescribe the clump)",
+        "kinematics.fixed_velocity" | "clump.fixed_velocity" => "zero for a Fixed particle or clump (use Prescribed to move it)",
+        "motion" => "an index of a particle or clump whose motion can be set",
+        "bond.pair" => "two different existing particles",
+        "bond.duplicate" => "a pair without a bond yet",
+        "bond.radius_multiplier" | "bond.contact_radius_multiplier" => "finite and > 0",
+        "bond.tensile_strength" | "bond.compressive_strength" | "bond.shear_strength" => "> 0 (Pa; inf switches the failure mode off)",
+        "bond.strength_cov" => "finite and ≥ 0",
+        "bond.damping" => "in [0, 1)",
+        "plastic.yield_stress" => "finite and > 0 (Pa)",
+        "plastic.hardening_modulus" => "finite and > −E_B, the bond's Young's modulus (Pa)",
+        "shape" => "finite, with a nonzero normal or axis, radius and half-length > 0, or a triangle of nonzero area",
+        "density_scale" => "finite and ≥ 1",
+        "skin" => "finite and ≥ 0 (m)",
+        "dt" | "communication_step" => "finite and > 0 (s)",
+        "substeps" => "at most 1e12 sub-steps per communication step (a longer step or a shorter dt)",
+        "threads" => "a number of threads the system can start",
+        _ => return None,
+    })
+}
 
 /// Result alias of the core.
 pub type Result<T> = core::result::Result<T, Error>;

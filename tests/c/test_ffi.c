@@ -464,6 +464,35 @@ static void test_memory_budget(void) {
     if (CALL(maizedem_world_create("SC?internode=4", &x))) CALL(maizedem_world_destroy(x));
 }
 
+/* Physical validation at build: each bad value of CAPACITY_TOML's material, interaction and
+ * chain is MAIZEDEM_ERROR_INVALID with a message naming the field and what it must be. */
+static void test_physical_validation(void) {
+    static const struct { const char *line, *bad, *field; } cases[] = {
+        {"youngs_modulus = 1.0e8\n", "youngs_modulus = -1.0e8\n", "material.youngs_modulus"},
+        {"youngs_modulus = 1.0e8\n", "youngs_modulus = nan\n", "material.youngs_modulus"},
+        {"poisson_ratio = 0.3\n", "poisson_ratio = 0.5\n", "material.poisson_ratio"},
+        {"density = 1000.0\n", "density = 0.0\n", "material.density"},
+        {"restitution = 0.5\n", "restitution = 0.0\n", "interaction.restitution"},
+        {"restitution = 0.5\n", "restitution = 1.5\n", "interaction.restitution"},
+        {"static_friction = 0.3\n", "static_friction = -0.1\n", "interaction.static_friction"},
+        {"static_friction = 0.3\n", "static_friction = inf\n", "interaction.static_friction"},
+        {"radius = 1.0e-3\n", "radius = 0.0\n", "sphere.radius"},
+        {"count = 4\n", "count = 0\n", "count = 0"},
+    };
+    char toml[2048], what[512];
+    for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        const char *at = strstr(CAPACITY_TOML, cases[k].line);
+        if (!at) { check(0, cases[k].line); continue; }
+        snprintf(toml, sizeof toml, "%.*s%s%s", (int)(at - CAPACITY_TOML), CAPACITY_TOML, cases[k].bad, at + strlen(cases[k].line));
+        MaizedemWorld *x = NULL;
+        snprintf(what, sizeof what, "%.*s", (int)strlen(cases[k].bad) - 1, cases[k].bad);
+        expect(maizedem_world_create_from_text(toml, &x), MAIZEDEM_ERROR_INVALID, what);
+        const char *msg = maizedem_last_error_message();
+        snprintf(what, sizeof what, "  ... no world; the message names %s and what it must be", cases[k].field);
+        check(x == NULL && strstr(msg, cases[k].field) != NULL && strstr(msg, "must be") != NULL, what);
+    }
+}
+
 int main(int argc, char **argv) {
     const char *root = argc > 1 ? argv[1] : ".";
     const char *scratch = argc > 2 ? argv[2] : NULL;
@@ -474,6 +503,7 @@ int main(int argc, char **argv) {
     test_errors();
     test_threads();
     test_memory_budget();
+    test_physical_validation();
     if (scratch) test_vtk(scratch);
     printf("%d passed, %d failed\n", g_passed, g_failed);
     return g_failed == 0 ? 0 : 1;

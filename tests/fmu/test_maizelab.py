@@ -502,6 +502,26 @@ def test_memory_over_the_budget_is_an_error_not_an_abort(make, vr):
     init(small, vr, "SC?internode=4")
 
 
+@pytest.mark.parametrize("override, field", [
+    ("material.grain.youngs_modulus=-1e8", "material.youngs_modulus"),
+    ("material.grain.poisson_ratio=0.5", "material.poisson_ratio"),
+    ("material.grain.density=0", "material.density"),
+    ("bond_class.beam.youngs_modulus=nan", "bond_class.beam.youngs_modulus"),
+    ("bond_class.beam.poisson_ratio=-1", "bond.poisson_ratio"),
+    ("bond_class.beam.radius_multiplier=0", "bond.radius_multiplier"),
+    ("bond_class.beam.tensile_strength=-5e6", "bond.tensile_strength"),
+    ("bond_class.beam.damping=1", "bond.damping"),
+    ("numerics.density_scale=0.5", "density_scale"),
+])
+def test_a_bad_physical_value_is_an_error_naming_the_field_and_its_range(override, field, make, vr):
+    inst = make()
+    inst.setString([vr["scenario"]], ["cantilever"])
+    inst.setString([vr["overrides"]], [override])
+    inst.setupExperiment(startTime=0.0)
+    assert status_of(inst.enterInitializationMode) == ERROR
+    assert inst.logged(field, "must be", status=ERROR), inst.messages
+
+
 def test_capacity_exceeded_during_a_step_is_discarded(make, vr):
     inst = make()
     init(inst, vr, str(SCENARIOS / "geometry_capacity.toml"))

@@ -52,7 +52,7 @@ impl Scenario {
                 class(b)?;
             }
             if c.count == 0 {
-                return bad(format!("chain '{}' has no spheres", c.name));
+                return bad(format!("chain '{}': count = 0: it must be ≥ 1", c.name));
             }
         }
         for c in &f.clumps {
