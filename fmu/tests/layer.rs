@@ -6,7 +6,7 @@ use std::ffi::{c_char, c_void, CStr, CString};
 use std::sync::Mutex;
 
 use maizedem_fmu::fmi2::spec::Model;
-use maizedem_fmu::fmi2::types::{CallbackFunctions, CallbackLogger, Component, FmuState, Status, CO_SIMULATION, FALSE, TRUE};
+use maizedem_fmu::fmi2::types::{CallbackFunctions, CallbackLogger, Component, FmuState, FmuType, Status, StatusKind, CO_SIMULATION, FALSE, TRUE};
 use maizedem_fmu::fmi2::xml;
 use maizedem_fmu::*;
 
@@ -92,9 +92,9 @@ fn instantiate_refuses_null_arguments_and_wrong_type() {
         assert!(logged(&["instanceName is NULL"]));
         assert!(fmi2Instantiate(n.as_ptr(), CO_SIMULATION, std::ptr::null(), std::ptr::null(), &cb, FALSE, FALSE).is_null());
         assert!(logged(&["fmuGUID is NULL"]));
-        assert!(fmi2Instantiate(n.as_ptr(), 0, g.as_ptr(), std::ptr::null(), &cb, FALSE, FALSE).is_null());
+        assert!(fmi2Instantiate(n.as_ptr(), FmuType(0), g.as_ptr(), std::ptr::null(), &cb, FALSE, FALSE).is_null());
         assert!(logged(&["fmi2ModelExchange", "Co-Simulation"]));
-        assert!(fmi2Instantiate(n.as_ptr(), 7, g.as_ptr(), std::ptr::null(), &cb, FALSE, FALSE).is_null());
+        assert!(fmi2Instantiate(n.as_ptr(), FmuType(7), g.as_ptr(), std::ptr::null(), &cb, FALSE, FALSE).is_null());
         assert!(logged(&["fmuType = 7", "not a valid fmi2Type"]));
     }
 }
@@ -121,7 +121,7 @@ fn null_pointers_are_errors_not_crashes() {
         assert_eq!(fmi2Reset(c), Status::Ok);
         let mut none: FmuState = std::ptr::null_mut();
         assert_eq!(fmi2FreeFMUstate(c, &mut none), Status::Ok);
-        assert_eq!(fmi2GetRealStatus(c, 2, std::ptr::null_mut()), Status::Error);
+        assert_eq!(fmi2GetRealStatus(c, StatusKind(2), std::ptr::null_mut()), Status::Error);
         // zero-length arrays with NULL pointers are fine
         assert_eq!(fmi2Reset(c), Status::Ok);
         assert_eq!(fmi2SetReal(c, std::ptr::null(), 0, std::ptr::null()), Status::Ok);
@@ -151,7 +151,7 @@ fn fmu_state_object_is_reused_and_freed_to_null() {
         assert_eq!(fmi2DeSerializeFMUstate(c, buf.as_ptr(), size, &mut d), Status::Ok);
         assert_eq!(fmi2SetFMUstate(c, d), Status::Ok);
         let mut t = 0.0;
-        assert_eq!(fmi2GetRealStatus(c, 2, &mut t), Status::Ok);
+        assert_eq!(fmi2GetRealStatus(c, StatusKind(2), &mut t), Status::Ok);
         assert_eq!(t, 1e-3);
         assert_eq!(fmi2FreeFMUstate(c, &mut s), Status::Ok);
         assert!(s.is_null());
@@ -216,16 +216,16 @@ fn status_functions() {
         let c = initialised(&cb, "status");
         assert_eq!(fmi2DoStep(c, 0.0, 1e-3, TRUE), Status::Ok);
         let mut st = Status::Error;
-        assert_eq!(fmi2GetStatus(c, 0, &mut st), Status::Ok);
+        assert_eq!(fmi2GetStatus(c, StatusKind(0), &mut st), Status::Ok);
         assert_eq!(st, Status::Ok);
         let mut b = TRUE;
-        assert_eq!(fmi2GetBooleanStatus(c, 3, &mut b), Status::Ok);
+        assert_eq!(fmi2GetBooleanStatus(c, StatusKind(3), &mut b), Status::Ok);
         assert_eq!(b, FALSE);
         let mut i = 0;
-        assert_eq!(fmi2GetIntegerStatus(c, 0, &mut i), Status::Discard);
+        assert_eq!(fmi2GetIntegerStatus(c, StatusKind(0), &mut i), Status::Discard);
         let mut s: *const c_char = std::ptr::null();
-        assert_eq!(fmi2GetStringStatus(c, 1, &mut s), Status::Discard);
-        assert_eq!(fmi2GetStatus(c, 1, &mut st), Status::Discard);
+        assert_eq!(fmi2GetStringStatus(c, StatusKind(1), &mut s), Status::Discard);
+        assert_eq!(fmi2GetStatus(c, StatusKind(1), &mut st), Status::Discard);
         // Discard does not change the state: stepping goes on
         assert_eq!(fmi2DoStep(c, 1e-3, 1e-3, TRUE), Status::Ok);
         fmi2FreeInstance(c);

@@ -3,7 +3,10 @@
 //! step instantiated, initialised MaizeLab instances. VTK output (`vtk_path`) allocates and
 //! does file I/O by design; with `vtk_path` empty (the default, or set to "") nothing does.
 //! The same allocator keeps the bytes live on this thread, for the test that fmi2FreeInstance
-//! frees what the interface allocated.
+//! frees what the interface allocated. Every instance here runs with `threads` = 1 (stepping on
+//! the caller's thread): with more (the default 0 is one per core), rayon allocates as it hands
+//! work to its pool, and the pool's memory is released by its threads after
+//! fmi2FreeInstance returns (both seen since the default became every core, fef7bf5).
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -15,6 +18,9 @@ use maizedem_fmu::fmi2::types::{Byte, CallbackFunctions, CallbackLogger, Status,
 use maizedem_fmu::*;
 
 struct Counting;
+
+/// vr of the `threads` parameter.
+const THREADS: u32 = 7;
 
 thread_local! {
     static COUNTING: Cell<bool> = const { Cell::new(false) };
@@ -86,6 +92,7 @@ fn run(scenario: &str, logging_on: bool, steps: usize, vtk_off_explicitly: bool)
         let sc = CString::new(scenario).unwrap();
         let vr_s = [0u32];
         assert_eq!(fmi2SetString(c, vr_s.as_ptr(), 1, [sc.as_ptr()].as_ptr()), Status::Ok);
+        assert_eq!(fmi2SetInteger(c, [THREADS].as_ptr(), 1, [1].as_ptr()), Status::Ok);
         if vtk_off_explicitly {
             let vr_vtk = MaizeLab::variables().iter().find(|v| v.name == "vtk_path").unwrap().vr;
             let vr_every = MaizeLab::variables().iter().find(|v| v.name == "vtk_every").unwrap().vr;
@@ -167,6 +174,7 @@ unsafe fn instance_with_states_left_behind(scenario: &str) -> usize {
     assert!(!c.is_null());
     let sc = CString::new(scenario).unwrap();
     assert_eq!(fmi2SetString(c, [0u32].as_ptr(), 1, [sc.as_ptr()].as_ptr()), Status::Ok);
+    assert_eq!(fmi2SetInteger(c, [THREADS].as_ptr(), 1, [1].as_ptr()), Status::Ok);
     assert_eq!(fmi2SetupExperiment(c, FALSE, 0.0, 0.0, FALSE, 0.0), Status::Ok);
     assert_eq!(fmi2EnterInitializationMode(c), Status::Ok);
     assert_eq!(fmi2ExitInitializationMode(c), Status::Ok);

@@ -6,7 +6,8 @@
 //!
 //! Cargo builds the cdylib (`libmaizedem_fmu.so`) next to this binary as part of the same
 //! command; it is zipped with modelDescription.xml and documentation/index.html (both
-//! generated from the variable table) into `OUT_DIR/MaizeLab.fmu` (default `out/fmu`).
+//! generated from the variable table) into `OUT_DIR/MaizeLab.fmu` (default `out/fmu`). Beside it,
+//! `OUT_DIR/MaizeLab.fmi2-exports.h`: the C prototypes of the exports (fmi2::abi).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -40,6 +41,13 @@ fn main() -> ExitCode {
     });
     match maizedem_fmu::package::write_fmu(&so, &out) {
         Ok(p) => {
+            // The C prototypes of the exports, from the export table, for the ABI check
+            // against the standard's fmi2Functions.h (tests/fmu/test_abi.py).
+            let h = p.with_file_name("MaizeLab.fmi2-exports.h");
+            if let Err(e) = std::fs::write(&h, maizedem_fmu::fmi2::abi::c_header()) {
+                eprintln!("build-fmu: cannot write {}: {e}", h.display());
+                return ExitCode::FAILURE;
+            }
             println!("{}", p.display());
             ExitCode::SUCCESS
         }

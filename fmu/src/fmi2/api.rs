@@ -19,7 +19,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)] // `!(x > 0.0)` deliberately also catches NaN
 
 use std::any::Any;
-use std::ffi::{c_char, c_int, CStr, CString};
+use std::ffi::{c_char, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use super::log::{self, Logger};
@@ -68,13 +68,29 @@ const fn set(modes: &[Mode]) -> u16 {
     s
 }
 
+// The sets are the columns of the standard's table of allowed calls for Co-Simulation (FMI
+// 2.0.x §4.2.4 "State Machine of Calling Sequence from Master to Slave"; the same table is
+// data in tests/fmu/fmi2_cs_states.toml and tested cell by cell). stepInProgress is not a
+// mode here: no step is ever asynchronous (canRunAsynchronuously = false).
 use Mode::*;
-/// Every mode but fatal.
+/// Every mode but fatal (fmi2SetDebugLogging, fmi2Reset, fmi2FreeInstance, the FMU-state
+/// functions).
 const LIVE: u16 = set(&[Instantiated, InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error]);
+/// fmi2GetReal/Integer/Boolean/String, fmi2GetDirectionalDerivative (conditions 2, 7, 8).
 const GET: u16 = set(&[InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error]);
+/// fmi2SetReal/Integer/Boolean/String (conditions 1, 3, 6: see `settable`),
+/// fmi2SetRealInputDerivatives.
 const SET: u16 = set(&[Instantiated, InitializationMode, StepComplete]);
-const TERMINATE: u16 = set(&[StepComplete, StepFailed, StepCanceled]);
-const STATUS_MODES: u16 = set(&[StepComplete, StepFailed, StepCanceled, Terminated]);
+/// fmi2Terminate: stepComplete and stepFailed only (not stepCanceled, not error).
+const TERMINATE: u16 = set(&[StepComplete, StepFailed]);
+/// fmi2GetStatus and fmi2Get{Real,Integer,Boolean,String}Status: stepComplete, stepFailed,
+/// terminated (and stepInProgress); not stepCanceled, not error.
+const STATUS_MODES: u16 = set(&[StepComplete, StepFailed, Terminated]);
+/// fmi2GetRealOutputDerivatives: stepComplete, stepFailed (8), stepCanceled, terminated,
+/// error (7).
+const OUTPUT_DERIVATIVES: u16 = set(&[StepComplete, StepFailed, StepCanceled, Terminated, Error]);
+/// fmi2CancelStep: stepInProgress only, which never exists here: no mode allows it.
+const CANCEL: u16 = 0;
 
 fn panic_text(p: &(dyn Any + Send)) -> &str {
     if let Some(s) = p.downcast_ref::<&str>() {
@@ -112,13 +128,18 @@ unsafe fn call<M: Model>(
     if inst.mode == Mode::Fatal {
         inst.log.status(
             Status::Fatal,
-            format_args!("{fname}: the instance is in state fatal after an earlier fmi2Fatal; only fmi2FreeInstance may be called"),
+            format_args!("{fname}: illegal call sequence: no function is allowed in state fatal (FMI 2.0 §4.2.4): the instance was irreparably corrupted by an earlier fmi2Fatal"),
         );
         return Status::Fatal;
     }
     if allowed & inst.mode.bit() == 0 {
+        let note = if allowed == CANCEL {
+            "; it is allowed only in stepInProgress, and no step is ever in progress (canRunAsynchronuously = false): nothing to cancel"
+        } else {
+            ""
+        };
         inst.log.error(format_args!(
-            "{fname}: illegal call sequence: {fname} is not allowed in state {} (the instance is now in state error)",
+            "{fname}: illegal call sequence: {fname} is not allowed in state {} (FMI 2.0 §4.2.4){note} (the instance is now in state error)",
             inst.mode.name()
         ));
         inst.mode = Mode::Error;
@@ -241,7 +262,7 @@ pub fn get_version() -> *const c_char {
 /// GUID that is not this binary's.
 pub unsafe fn instantiate<M: Model>(
     instance_name: FmiString,
-    fmu_type: c_int,
+    fmu_type: FmuType,
     guid: FmiString,
     _resource_location: FmiString,
     functions: *const CallbackFunctions,
@@ -269,7 +290,8 @@ pub unsafe fn instantiate<M: Model>(
         }
         if fmu_type != CO_SIMULATION {
             log.error(format_args!(
-                "fmi2Instantiate: fmuType = {fmu_type} ({}), but {id} supports Co-Simulation (fmi2CoSimulation = 1) only; no instance created",
+                "fmi2Instantiate: fmuType = {} ({}), but {id} supports Co-Simulation (fmi2CoSimulation = 1) only; no instance created",
+                fmu_type.0,
                 if fmu_type == MODEL_EXCHANGE { "fmi2ModelExchange" } else { "not a valid fmi2Type" }
             ));
             return std::ptr::null_mut();
@@ -310,6 +332,14 @@ pub unsafe fn instantiate<M: Model>(
 pub unsafe fn free_instance<M: Model>(c: Component) {
     let _ = catch_unwind(|| {
         if let Some(inst) = instance::<M>(c) {
+            if inst.mode == Mode::Fatal {
+                // FMI 2.0 §4.2.4: not even fmi2FreeInstance is allowed in state fatal. It
+                // returns nothing, so the breach can only be logged; the memory is freed
+                // all the same (the instance is dead either way).
+                inst.log.error(format_args!(
+                    "fmi2FreeInstance: illegal call sequence: fmi2FreeInstance is not allowed in state fatal (FMI 2.0 §4.2.4); the instance is freed all the same"
+                ));
+            }
             inst.log.info(format_args!("fmi2FreeInstance"));
             inst.magic = 0;
             // FMI 2.0 (2.1.5): fmi2FreeInstance frees everything the interface allocated,
@@ -604,22 +634,20 @@ pub unsafe fn do_step<M: Model>(c: Component, t: Real, h: Real, _no_set_prior: B
     })
 }
 
-/// fmi2CancelStep: only meaningful while an asynchronous step runs, which never happens
-/// (canRunAsynchronuously = false) → fmi2Error.
+/// fmi2CancelStep: allowed only in stepInProgress (FMI 2.0 §4.2.4), which never exists
+/// (canRunAsynchronuously = false) → fmi2Error, "illegal call sequence", in every state.
 pub unsafe fn cancel_step<M: Model>(c: Component) -> Status {
-    call::<M>(c, "fmi2CancelStep", LIVE, |_| {
-        Err(Failure::error("no asynchronous step is running (canRunAsynchronuously = false); nothing to cancel"))
-    })
+    call::<M>(c, "fmi2CancelStep", CANCEL, |_| Err(Failure::error("nothing to cancel")))
 }
 
 /// fmi2GetStatus: fmi2DoStepStatus gives the status of the last fmi2DoStep; other kinds →
 /// fmi2Discard (no asynchronous step, nothing pending).
-pub unsafe fn get_status<M: Model>(c: Component, kind: c_int, value: *mut Status) -> Status {
+pub unsafe fn get_status<M: Model>(c: Component, kind: StatusKind, value: *mut Status) -> Status {
     call::<M>(c, "fmi2GetStatus", STATUS_MODES, |inst| {
         if value.is_null() {
             return Err(Failure::error("value is NULL"));
         }
-        match kind {
+        match kind.0 {
             status_kind::DO_STEP_STATUS => {
                 *value = inst.last_step_status;
                 Ok(Status::Ok)
@@ -630,12 +658,12 @@ pub unsafe fn get_status<M: Model>(c: Component, kind: c_int, value: *mut Status
 }
 
 /// fmi2GetRealStatus: fmi2LastSuccessfulTime; other kinds → fmi2Discard.
-pub unsafe fn get_real_status<M: Model>(c: Component, kind: c_int, value: *mut Real) -> Status {
+pub unsafe fn get_real_status<M: Model>(c: Component, kind: StatusKind, value: *mut Real) -> Status {
     call::<M>(c, "fmi2GetRealStatus", STATUS_MODES, |inst| {
         if value.is_null() {
             return Err(Failure::error("value is NULL"));
         }
-        match kind {
+        match kind.0 {
             status_kind::LAST_SUCCESSFUL_TIME => {
                 *value = inst.last_successful_time;
                 Ok(Status::Ok)
@@ -646,23 +674,23 @@ pub unsafe fn get_real_status<M: Model>(c: Component, kind: c_int, value: *mut R
 }
 
 /// fmi2GetIntegerStatus: no kind defines an integer → fmi2Discard.
-pub unsafe fn get_integer_status<M: Model>(c: Component, kind: c_int, value: *mut Integer) -> Status {
+pub unsafe fn get_integer_status<M: Model>(c: Component, kind: StatusKind, value: *mut Integer) -> Status {
     call::<M>(c, "fmi2GetIntegerStatus", STATUS_MODES, |_| {
         if value.is_null() {
             return Err(Failure::error("value is NULL"));
         }
-        Err(Failure::discard(format!("status kind {kind} gives no fmi2Integer")))
+        Err(Failure::discard(format!("status kind {} gives no fmi2Integer", kind.0)))
     })
 }
 
 /// fmi2GetBooleanStatus: fmi2Terminated (always false: the slave never asks to stop);
 /// other kinds → fmi2Discard.
-pub unsafe fn get_boolean_status<M: Model>(c: Component, kind: c_int, value: *mut Boolean) -> Status {
+pub unsafe fn get_boolean_status<M: Model>(c: Component, kind: StatusKind, value: *mut Boolean) -> Status {
     call::<M>(c, "fmi2GetBooleanStatus", STATUS_MODES, |_| {
         if value.is_null() {
             return Err(Failure::error("value is NULL"));
         }
-        match kind {
+        match kind.0 {
             status_kind::TERMINATED => {
                 *value = FALSE;
                 Ok(Status::Ok)
@@ -673,19 +701,34 @@ pub unsafe fn get_boolean_status<M: Model>(c: Component, kind: c_int, value: *mu
 }
 
 /// fmi2GetStringStatus: nothing is ever pending → fmi2Discard.
-pub unsafe fn get_string_status<M: Model>(c: Component, kind: c_int, value: *mut FmiString) -> Status {
+pub unsafe fn get_string_status<M: Model>(c: Component, kind: StatusKind, value: *mut FmiString) -> Status {
     call::<M>(c, "fmi2GetStringStatus", STATUS_MODES, |_| {
         if value.is_null() {
             return Err(Failure::error("value is NULL"));
         }
-        Err(Failure::discard(format!("status kind {kind}: no asynchronous step is pending")))
+        Err(Failure::discard(format!("status kind {}: no asynchronous step is pending", kind.0)))
     })
 }
 
-/// An fmi2 function this FMU does not support: logged, fmi2Error.
-pub unsafe fn unsupported<M: Model>(c: Component, fname: &'static str, why: &'static str) -> Status {
-    call::<M>(c, fname, LIVE, |_| Err(Failure::error(format!("not supported: {why}"))))
+/// An fmi2 function this FMU does not support: logged, fmi2Error. Outside the states the
+/// standard's table allows it in, the call is refused as an illegal call sequence first.
+pub unsafe fn unsupported<M: Model>(c: Component, fname: &'static str, allowed: Allowed, why: &'static str) -> Status {
+    call::<M>(c, fname, allowed.0, |_| Err(Failure::error(format!("not supported: {why}"))))
 }
+
+/// The states an unsupported function is allowed in (FMI 2.0 §4.2.4).
+#[derive(Clone, Copy, Debug)]
+pub struct Allowed(u16);
+/// fmi2GetDirectionalDerivative: initializationMode, stepComplete, stepFailed (8),
+/// stepCanceled (7), terminated, error (7); not instantiated.
+pub const DIRECTIONAL_DERIVATIVE: Allowed = Allowed(GET);
+/// fmi2SetRealInputDerivatives: instantiated, initializationMode, stepComplete.
+pub const INPUT_DERIVATIVES: Allowed = Allowed(SET);
+/// fmi2GetRealOutputDerivatives.
+pub const OUTPUT_DERIVATIVES_STATES: Allowed = Allowed(OUTPUT_DERIVATIVES);
+/// Model Exchange functions: not in the Co-Simulation table; refused with "not supported" in
+/// every live mode.
+pub const MODEL_EXCHANGE_ONLY: Allowed = Allowed(LIVE);
 
 // ------------------------------------------------------------------ FMU state
 

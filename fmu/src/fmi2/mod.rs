@@ -8,8 +8,11 @@
 //!   value-reference dispatch, FMU state get/set/serialize, `catch_unwind` on every entry;
 //! - [`log`]: logging through the importer's callback, with categories;
 //! - [`xml`]: modelDescription.xml and the GUID from the table;
-//! - [`export`]: the [`fmi2_export!`](crate::fmi2_export) macro that exports the symbols.
+//! - [`export`]: the [`fmi2_export!`](crate::fmi2_export) macro that exports the symbols, from
+//!   one table of signatures;
+//! - [`abi`]: C prototypes from the same table, to check against the standard's header.
 
+pub mod abi;
 pub mod api;
 pub mod export;
 pub mod log;

@@ -62,12 +62,25 @@ impl Status {
     }
 }
 
-/// `fmi2Type`: fmi2ModelExchange.
-pub const MODEL_EXCHANGE: c_int = 0;
-/// `fmi2Type`: fmi2CoSimulation.
-pub const CO_SIMULATION: c_int = 1;
+/// `fmi2Type` (a C enum, `int`-sized) as received: a transparent `int`, so that an
+/// out-of-range value is not UB. A type of its own (not `c_int`) so that the C prototypes
+/// generated from the export table say `fmi2Type` where the standard's header does.
+#[repr(transparent)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FmuType(pub c_int);
 
-/// `fmi2StatusKind` values (received as a plain `int`: an out-of-range value is not UB).
+/// `fmi2Type`: fmi2ModelExchange.
+pub const MODEL_EXCHANGE: FmuType = FmuType(0);
+/// `fmi2Type`: fmi2CoSimulation.
+pub const CO_SIMULATION: FmuType = FmuType(1);
+
+/// `fmi2StatusKind` (a C enum, `int`-sized) as received: a transparent `int` (an
+/// out-of-range value is not UB); values in [`status_kind`].
+#[repr(transparent)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct StatusKind(pub c_int);
+
+/// `fmi2StatusKind` values.
 pub mod status_kind {
     /// fmi2DoStepStatus
     pub const DO_STEP_STATUS: i32 = 0;
