@@ -1,7 +1,9 @@
-//! Contact detection: a hashed cell grid (O(N) build) feeding Verlet lists with a skin.
+//! Contact detection: a hashed multi-level cell grid (O(N) build) feeding Verlet lists with
+//! a skin.
 //!
 //! The grid sorts particles into cubic cells by counting sort over a fixed number of hash
-//! buckets, so memory does not depend on the domain size. Candidate pairs come out in
+//! buckets, so memory does not depend on the domain size; spheres of very different sizes
+//! go to levels of their own cell size ([`CellGrid`]), so the cost stays O(N) with them. Candidate pairs come out in
 //! ascending (i, j) order after a sort of the new list, which makes every later loop
 //! deterministic. A list is rebuilt only when some particle has moved more than half the
 //! skin since the last build (for geometry: when particle plus geometry motion could have
@@ -17,17 +19,51 @@ use crate::geometry::{proximity, GeometryBody, ShapeEntry};
 use crate::math::Vec3;
 use crate::storage::Pool;
 
-/// Hashed cell grid over caller-provided buffers.
+/// Most levels of the multi-level grid. Level k holds radii from r_min·2^k, so 12 levels
+/// cover a 4096× size range; larger spheres share the top level (still exact, only slower).
+pub const MAX_LEVELS: usize = 12;
+
+/// One level of the grid: the particles of one size class, in cells sized for them.
+#[derive(Clone, Copy, Debug)]
+struct Level {
+    /// Smallest radius of the level (the next level starts at its own `lower`).
+    lower: f64,
+    /// 1 / cell edge (m⁻¹).
+    inv: f64,
+    /// First hash bucket of the level.
+    base: u32,
+    /// Buckets of the level − 1 (a power of two − 1).
+    mask: u32,
+    /// Lowest and highest cell of its particles (multi-level builds): a finer particle
+    /// probes only the cells of this box, none when it is farther than a cell away.
+    lo: [i32; 3],
+    hi: [i32; 3],
+}
+
+const NO_LEVEL: Level = Level { lower: 0.0, inv: 1.0, base: 0, mask: 0, lo: [i32::MAX; 3], hi: [i32::MIN; 3] };
+
+/// Hashed cell grid over caller-provided buffers, with one level per size class.
+///
+/// One cell edge for all particles would have to fit the largest sphere, so a few 20× spheres
+/// put ~20³ small spheres in every small sphere's neighbourhood. Instead each particle sits in
+/// the level of its size class (radii within a factor 2), whose cells are 2 r_max(level) +
+/// skin wide, and looks for partners in its own level and the coarser ones only: a pair of
+/// different levels is found once, from its smaller particle, and a coarse cell's 27
+/// neighbours hold few spheres. The levels share one bucket table, cut into disjoint
+/// power-of-two ranges, so the buffers are those of a single grid. With sizes within a factor
+/// 2 there is one level and everything is the single grid of before.
 pub struct CellGrid<U, C> {
     /// Bucket starts (buckets + 1 entries).
     starts: U,
     /// Particle indices sorted by bucket.
     entries: U,
-    /// Cell of each particle.
+    /// Cell of each particle in its level.
     cells: C,
+    /// All buckets − 1.
     mask: u32,
-    cell_size: f64,
     len: usize,
+    levels: usize,
+    level: [Level; MAX_LEVELS],
 }
 
 const OFFSETS: [i32; 3] = [-1, 0, 1];
@@ -40,6 +76,18 @@ fn hash(c: [i32; 3], mask: u32) -> usize {
     (h & mask) as usize
 }
 
+#[inline]
+fn cell_of(p: &Vec3, inv: f64) -> [i32; 3] {
+    [libm::floor(p.x * inv) as i32, libm::floor(p.y * inv) as i32, libm::floor(p.z * inv) as i32]
+}
+
+impl Level {
+    #[inline]
+    fn bucket(&self, c: [i32; 3]) -> usize {
+        self.base as usize + hash(c, self.mask)
+    }
+}
+
 impl<U: DerefMut<Target = [u32]>, C: DerefMut<Target = [[i32; 3]]>> CellGrid<U, C> {
     /// Grid over `starts` (power of two + 1 long), `entries` and `cells` (one per particle).
     pub fn new(starts: U, entries: U, cells: C) -> Result<Self> {
@@ -50,33 +98,112 @@ impl<U: DerefMut<Target = [u32]>, C: DerefMut<Target = [[i32; 3]]>> CellGrid<U, 
         if entries.len() != cells.len() {
             return Err(Error::BufferMismatch { what: "cell_entries and cell_coords must have the particle capacity" });
         }
-        Ok(CellGrid { starts, entries, cells, mask: (buckets - 1) as u32, cell_size: 1.0, len: 0 })
+        let mask = (buckets - 1) as u32;
+        Ok(CellGrid { starts, entries, cells, mask, len: 0, levels: 1, level: [NO_LEVEL; MAX_LEVELS] })
     }
 
-    /// Sort `particles` into cells of edge `cell_size` (m).
+    /// Number of levels of the last build.
+    pub fn levels(&self) -> usize {
+        self.levels
+    }
+
+    /// The level of a particle of radius `r` (the last level whose `lower` ≤ r).
+    #[inline]
+    fn level_of(&self, r: f64) -> usize {
+        let mut k = 0;
+        while k + 1 < self.levels && r >= self.level[k + 1].lower {
+            k += 1;
+        }
+        k
+    }
+
+    /// Sort `particles` into one level of cells of edge `cell_size` (m), whatever their size.
     pub fn build(&mut self, particles: &[Particle], cell_size: f64) {
+        self.levels = 1;
+        self.level[0] = Level { inv: 1.0 / cell_size, mask: self.mask, ..NO_LEVEL };
+        self.sort(particles);
+    }
+
+    /// Sort `particles` into levels by size (radii r_min·2^k ≤ r < r_min·2^(k+1), empty
+    /// classes left out), each level in cells of 2 r_max(level) + `skin`, so that every pair
+    /// closer than r_i + r_j + `skin` is found by [`Self::for_each_candidate`]. `r_max` is
+    /// the largest radius. One level (the grid of [`Self::build`] with cells of 2 `r_max` +
+    /// `skin`) when the sizes are within a factor 2 or the bucket table is too small to share.
+    pub fn build_levels(&mut self, particles: &[Particle], r_max: f64, skin: f64) {
+        let r_min = particles.iter().fold(f64::INFINITY, |m, p| m.min(p.radius));
+        if !(r_max >= 2.0 * r_min) {
+            return self.build(particles, 2.0 * r_max + skin);
+        }
+        // Size classes: count and largest radius of each (thresholds doubled, so exact).
+        let mut count = [0usize; MAX_LEVELS];
+        let mut largest = [0.0f64; MAX_LEVELS];
+        for p in particles {
+            let (mut k, mut t) = (0, 2.0 * r_min);
+            while k + 1 < MAX_LEVELS && p.radius >= t {
+                k += 1;
+                t *= 2.0;
+            }
+            count[k] += 1;
+            largest[k] = largest[k].max(p.radius);
+        }
+        // The populated classes become the levels; each gets a power-of-two share of the
+        // buckets, ≥ its particle count, doubled while the table has room.
+        let buckets = self.mask as usize + 1;
+        let mut share = [0usize; MAX_LEVELS];
+        let (mut levels, mut total) = (0usize, 0usize);
+        let mut lower = r_min;
+        for k in 0..MAX_LEVELS {
+            if count[k] > 0 {
+                let lower = if levels == 0 { 0.0 } else { lower };
+                self.level[levels] = Level { lower, inv: 1.0 / (2.0 * largest[k] + skin), ..NO_LEVEL };
+                share[levels] = count[k].next_power_of_two();
+                total += share[levels];
+                levels += 1;
+            }
+            lower *= 2.0;
+        }
+        if total > buckets {
+            return self.build(particles, 2.0 * r_max + skin);
+        }
+        while 2 * total <= buckets {
+            total *= 2;
+            share.iter_mut().for_each(|s| *s *= 2);
+        }
+        let mut base = 0usize;
+        for (l, s) in self.level[..levels].iter_mut().zip(share) {
+            l.base = base as u32;
+            l.mask = (s - 1) as u32;
+            base += s;
+        }
+        self.levels = levels;
+        self.sort(particles);
+    }
+
+    /// Counting sort of the particles into the buckets of their levels.
+    fn sort(&mut self, particles: &[Particle]) {
         let n = particles.len();
         self.len = n;
-        self.cell_size = cell_size;
-        let inv = 1.0 / cell_size;
         let buckets = self.mask as usize + 1;
         for s in self.starts.iter_mut() {
             *s = 0;
         }
         for (i, p) in particles.iter().enumerate() {
-            let c = [
-                libm::floor(p.position.x * inv) as i32,
-                libm::floor(p.position.y * inv) as i32,
-                libm::floor(p.position.z * inv) as i32,
-            ];
+            let l = &mut self.level[self.level_of(p.radius)];
+            let c = cell_of(&p.position, l.inv);
             self.cells[i] = c;
-            self.starts[hash(c, self.mask) + 1] += 1;
+            self.starts[l.bucket(c) + 1] += 1;
+            if self.levels > 1 {
+                for a in 0..3 {
+                    l.lo[a] = l.lo[a].min(c[a]);
+                    l.hi[a] = l.hi[a].max(c[a]);
+                }
+            }
         }
         for b in 0..buckets {
             self.starts[b + 1] += self.starts[b];
         }
-        for i in 0..n {
-            let b = hash(self.cells[i], self.mask);
+        for (i, p) in particles.iter().enumerate() {
+            let b = self.level[self.level_of(p.radius)].bucket(self.cells[i]);
             let at = self.starts[b] as usize;
             self.entries[at] = i as u32;
             self.starts[b] += 1;
@@ -87,21 +214,62 @@ impl<U: DerefMut<Target = [u32]>, C: DerefMut<Target = [[i32; 3]]>> CellGrid<U, 
         self.starts[0] = 0;
     }
 
-    /// Call `f(i, j)` for every pair i < j in the same or adjacent cells (each once).
+    /// Call `f(i, j)` for every pair i < j in the same or adjacent cells (each once), after
+    /// [`Self::build`] (one level; pairs in ascending i, then by cell offset and j).
     #[inline]
     pub fn for_each_near_pair(&self, mut f: impl FnMut(usize, usize)) {
+        debug_assert_eq!(self.levels, 1, "for_each_near_pair needs a one-level build");
+        let l = self.level[0];
         for i in 0..self.len {
             let ci = self.cells[i];
             for dx in OFFSETS {
                 for dy in OFFSETS {
                     for dz in OFFSETS {
                         let c = [ci[0].wrapping_add(dx), ci[1].wrapping_add(dy), ci[2].wrapping_add(dz)];
-                        let b = hash(c, self.mask);
+                        let b = l.bucket(c);
                         let (s, e) = (self.starts[b] as usize, self.starts[b + 1] as usize);
                         for &j in &self.entries[s..e] {
                             let j = j as usize;
                             if j > i && self.cells[j] == c {
                                 f(i, j);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// Call `f(i, j)` with i < j for every pair in adjacent cells of a common level (each
+    /// once), after [`Self::build_levels`] or [`Self::build`] over the same `particles`:
+    /// a superset of the pairs closer than r_i + r_j + skin. Particle i meets its own level
+    /// and the coarser ones (its cell there from its position), so a pair of two levels comes
+    /// from its smaller particle only. One level: exactly [`Self::for_each_near_pair`].
+    #[inline]
+    pub fn for_each_candidate(&self, particles: &[Particle], mut f: impl FnMut(usize, usize)) {
+        if self.levels == 1 {
+            return self.for_each_near_pair(f);
+        }
+        for (i, p) in particles.iter().enumerate().take(self.len) {
+            let own = self.level_of(p.radius);
+            for (k, l) in self.level[..self.levels].iter().enumerate().skip(own) {
+                let ci = if k == own { self.cells[i] } else { cell_of(&p.position, l.inv) };
+                // The neighbour cells that lie in the level's box (often none for a sparse
+                // coarse level: the few big spheres are elsewhere).
+                let range = |a: usize| (ci[a].saturating_sub(1).max(l.lo[a]), ci[a].saturating_add(1).min(l.hi[a]));
+                let (x, y, z) = (range(0), range(1), range(2));
+                for cx in x.0..=x.1 {
+                    for cy in y.0..=y.1 {
+                        for cz in z.0..=z.1 {
+                            let c = [cx, cy, cz];
+                            let b = l.bucket(c);
+                            let (s, e) = (self.starts[b] as usize, self.starts[b + 1] as usize);
+                            for &j in &self.entries[s..e] {
+                                let j = j as usize;
+                                // A bucket holds one level only; in the own level keep j > i.
+                                if self.cells[j] == c && (k > own || j > i) {
+                                    f(i.min(j), i.max(j));
+                                }
                             }
                         }
                     }
@@ -136,10 +304,10 @@ where
     U: DerefMut<Target = [u32]>,
     C: DerefMut<Target = [[i32; 3]]>,
 {
-    grid.build(particles, 2.0 * r_max + skin);
+    grid.build_levels(particles, r_max, skin);
     fresh.clear();
     let mut needed = 0usize;
-    grid.for_each_near_pair(|i, j| {
+    grid.for_each_candidate(particles, |i, j| {
         let (a, b) = (&particles[i], &particles[j]);
         if a.clump != NONE && a.clump == b.clump {
             return;
@@ -237,3 +405,6 @@ pub fn max_displacement_sq(particles: &[Particle], reference: &[Vec3]) -> f64 {
     }
     m
 }
+
+#[cfg(test)]
+mod tests;

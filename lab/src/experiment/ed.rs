@@ -57,9 +57,9 @@
 //! with the spheres whose centre lies in the lowest 20 mm (N-5 and the first IN-5 layers,
 //! skin and core) Fixed (clamp length assumed; [ED] clamp_location "lower end of IN-5 held
 //! fixed"). Its dt is 3.5e-7 s (IN-5 skin and node–core bonds) and its steps are costly
-//! (the contact grid's cells are sized by the ear's 23.7 mm spheres, so list rebuilds scan
-//! ~10³ neighbours per sphere), so any run ≲ 60 s needs ~20 m/s: not
-//! quasi-static (the plates hit the ear with ~200 kN at rate 2000). Step costs of both:
+//! (20 k bonds, and list rebuilds every ~10 steps once the plates hit the ear), so any run
+//! ≲ 60 s needs ~20 m/s: not quasi-static (the plates hit the ear with ~200 kN at rate
+//! 2000). Step costs of both:
 //! docs/numerics.md, "ED: the cost of a step".
 //!
 //! **Probes.** `tool_force`, `broken_bonds.shank_ear` (standard); bond 0 is the shank–ear
@@ -324,8 +324,8 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
         numerics: Numerics {
             dt: 0.0,
             dt_safety: 0.5,
-            // Rigid: a wide Verlet skin (the fixed stalk pairs are never listed, and the
-            // grid's cells are sized by the ear's spheres, so rebuilds dominate otherwise).
+            // Rigid: a wide Verlet skin (the fixed stalk pairs are never listed, so a wide
+            // skin costs little and keeps the rebuilds rare).
             skin: if rigid { RIGID_SKIN } else { 0.0 },
             gravity: if gravity_on { [0.0, 0.0, -g] } else { [0.0; 3] },
             density_scale: o.mass,
