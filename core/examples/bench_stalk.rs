@@ -13,6 +13,18 @@
 //! `STALK_WARMUP` (200). Threads: `STALK_THREADS` (1; 0 = all cores; more than one needs
 //! `--features parallel`). Only the timed steps are measured (std::time::Instant).
 //!
+//! Mixed sizes: `--big-spheres K` adds K Fixed spheres of 20 r (20 mm) beside the stalk, 0.5 mm
+//! from its surface (within the skin), six around it per 42 mm of height from z = 20 mm up,
+//! like the maize ear's 23.7 mm spheres beside the stalk. They touch nothing (the stalk moves
+//! sub-µm), so the stalk's figures are unchanged; they only make the contact detection see a
+//! 20× size range. The stalk barely moves, so the timed loop has no list rebuild: the cost of
+//! one is printed apart (the first step, which builds the lists, and the grid pass of a
+//! rebuild with the multi-level grid and with one grid sized by the largest sphere).
+//!
+//! Memory: the size of each stored record, the bytes per particle, bond and contact slot of
+//! every buffer the world allocates (records, scratch, grid and the parallel gather's share),
+//! the buffers' total and the process's resident memory (VmRSS, peak VmHWM).
+//!
 //! Prints a summary and one line `RESULT {json}`.
 //!
 //!     cargo run --release -p maizedem-core --features std --example bench_stalk -- --spheres 100000
@@ -32,6 +44,8 @@ const NU_P: f64 = 0.2;
 const MU: f64 = 0.5;
 const DT: f64 = 1.0e-7;
 const SKIN: f64 = 1.0e-3; // LAMMPS skin; Yade verletDist 0.5 r on each side
+const R_BIG: f64 = 20.0 * R_P;
+const BIG_GAP: f64 = 0.5e-3;
 
 fn env_usize(name: &str, default: usize) -> usize {
     match std::env::var(name) {
@@ -44,8 +58,52 @@ fn sphere_id(ring: usize, k: usize) -> usize {
     ring * N_PER_RING + k
 }
 
-fn parse_rings() -> usize {
+/// Resident and peak resident memory of this process (bytes), from /proc/self/status.
+fn resident_bytes() -> (usize, usize) {
+    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    let field = |name: &str| -> usize {
+        status
+            .lines()
+            .find_map(|l| l.strip_prefix(name))
+            .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<usize>().ok())
+            .map_or(0, |kb| kb * 1024)
+    };
+    (field("VmRSS:"), field("VmHWM:"))
+}
+
+/// One grid pass of a list rebuild over `ps`: candidates handed out, pairs within reach and
+/// µs (best of `reps`), with the multi-level grid (`levels`) or one grid sized by the largest.
+fn grid_pass(ps: &[Particle], cap: &Capacity, levels: bool, reps: usize) -> (usize, usize, usize, f64) {
+    use maizedem_core::detect::CellGrid;
+    let n = ps.len();
+    let (mut starts, mut entries, mut cells) = (vec![0u32; cap.cell_buckets() + 1], vec![0u32; n], vec![[0i32; 3]; n]);
+    let mut grid = CellGrid::new(&mut starts[..], &mut entries[..], &mut cells[..]).unwrap();
+    let r_max = ps.iter().fold(0.0f64, |m, p| m.max(p.radius));
+    let (mut best, mut out) = (f64::INFINITY, (0, 0, 0));
+    for _ in 0..reps {
+        let t0 = Instant::now();
+        let (mut seen, mut near) = (0usize, 0usize);
+        let mut visit = |i: usize, j: usize| {
+            seen += 1;
+            let reach = ps[i].radius + ps[j].radius + SKIN;
+            near += ((ps[i].position - ps[j].position).norm_squared() < reach * reach) as usize;
+        };
+        if levels {
+            grid.build_levels(ps, r_max, SKIN);
+            grid.for_each_candidate(ps, visit);
+        } else {
+            grid.build(ps, 2.0 * r_max + SKIN);
+            grid.for_each_near_pair(&mut visit);
+        }
+        best = best.min(t0.elapsed().as_secs_f64());
+        out = (seen, near, grid.levels());
+    }
+    (out.0, out.1, out.2, best * 1e6)
+}
+
+fn parse_args() -> (usize, usize) {
     let mut rings = env_usize("STALK_RINGS", 555);
+    let mut big = 0usize;
     let args: Vec<String> = std::env::args().skip(1).collect();
     let mut it = args.iter();
     while let Some(a) = it.next() {
@@ -56,19 +114,20 @@ fn parse_rings() -> usize {
         match a.as_str() {
             "--rings" => rings = value("--rings"),
             "--spheres" => rings = value("--spheres").div_ceil(N_PER_RING),
+            "--big-spheres" => big = value("--big-spheres"),
             "-h" | "--help" => {
-                eprintln!("usage: bench_stalk [--rings N | --spheres N]   (env: STALK_RINGS, STALK_STEPS, STALK_WARMUP)");
+                eprintln!("usage: bench_stalk [--rings N | --spheres N] [--big-spheres K]   (env: STALK_RINGS, STALK_STEPS, STALK_WARMUP)");
                 std::process::exit(0);
             }
             other => panic!("unknown argument {other:?} (try --help)"),
         }
     }
     assert!(rings >= 2, "need at least 2 rings");
-    rings
+    (rings, big)
 }
 
 fn main() {
-    let rings = parse_rings();
+    let (rings, n_big) = parse_args();
     let steps = env_usize("STALK_STEPS", 2000) as u64;
     let warmup = env_usize("STALK_WARMUP", 200) as u64;
     let ring_r = R_P / (std::f64::consts::PI / N_PER_RING as f64).sin();
@@ -120,11 +179,23 @@ fn main() {
     }
     // Pairs held by an intact bond stay out of the list: the ring and axial bonds of rings ≥ 1.
     let verlet_pairs = verlet_pairs - 2 * (rings - 1) * N_PER_RING;
+    // The big spheres: six around the stalk per 2 R_BIG + 2 mm of height, each with the
+    // stalk spheres within reach (not those of the Fixed ring 0; big pairs are both Fixed).
+    let big_at = |k: usize| {
+        let a = std::f64::consts::PI / 3.0 * (k % 6) as f64;
+        let d = ring_r + R_P + BIG_GAP + R_BIG;
+        Vec3::new(d * a.cos(), d * a.sin(), R_BIG + (k / 6) as f64 * (2.0 * R_BIG + 2.0e-3))
+    };
+    let big_reach = R_P + R_BIG + SKIN;
+    let big_pairs: usize = (0..n_big)
+        .map(|k| positions[N_PER_RING..].iter().filter(|p| (**p - big_at(k)).norm_squared() < big_reach * big_reach).count())
+        .sum();
+    let verlet_pairs = verlet_pairs + big_pairs;
     // The stalk barely moves (sub-µm), so the list size does not change; 1 % headroom.
     let contacts_cap = verlet_pairs + verlet_pairs / 100 + 16;
 
     let cap = Capacity {
-        particles: n,
+        particles: n + n_big,
         clumps: 0,
         bonds: bond_list.len(),
         contacts: contacts_cap,
@@ -144,12 +215,18 @@ fn main() {
         let motion = if i < N_PER_RING { Motion::Fixed } else { Motion::Free };
         w.add_sphere(SphereDesc::new(*p, R_P, mat).motion(motion)).unwrap();
     }
+    for k in 0..n_big {
+        w.add_sphere(SphereDesc::new(big_at(k), R_BIG, mat).motion(Motion::Fixed)).unwrap();
+    }
     w.add_bonds(&bond_list).unwrap();
     let limit = w.stability_limit();
     let setup_s = t_setup.elapsed().as_secs_f64();
 
-    // ---- warm-up (untimed), then the timed loop ----
-    w.step_n(warmup, DT).expect("warm-up");
+    // ---- the first step (builds the lists), warm-up (untimed), then the timed loop ----
+    let t_first = Instant::now();
+    w.step(DT).expect("first step");
+    let first_ms = t_first.elapsed().as_secs_f64() * 1e3;
+    w.step_n(warmup.saturating_sub(1), DT).expect("warm-up");
     let rebuilds_before = w.diagnostics().rebuilds[0];
     let t0 = Instant::now();
     w.step_n(steps, DT).expect("timed steps");
@@ -172,10 +249,27 @@ fn main() {
         .sum();
     let nb = w.bonds().len();
     let pps = n as f64 * steps as f64 / loop_s;
+    // The grid pass of a rebuild, both ways (the single grid once: at 10⁶ it takes seconds).
+    let (multi_seen, multi_near, levels, multi_us) = grid_pass(ps, &cap, true, 3);
+    let (single_seen, single_near, _, single_us) = grid_pass(ps, &cap, false, 1);
+    assert_eq!(multi_near, single_near, "both grids find the same pairs in reach");
+    // Bytes per item: its records and scratch, plus its share of the grid's bucket table and
+    // of the parallel gather (loads, adjacency rows and entries; empty without `parallel`).
+    use std::mem::size_of;
+    use maizedem_core::gather::{BondLoad, PairLoad};
+    let np = cap.particles as f64;
+    let gathered = if cfg!(feature = "parallel") { 1 } else { 0 };
+    let share_particle = mem.per_particle as f64 + (mem.cell_buckets + gathered * 2 * 2 * size_of::<u32>() * (cap.particles + 1)) as f64 / np;
+    let share_bond = mem.per_bond + gathered * (size_of::<BondLoad>() + 2 * size_of::<u32>());
+    let share_contact = mem.per_contact + gathered * (size_of::<PairLoad>() + 2 * size_of::<u32>());
+    let (rss, hwm) = resident_bytes();
     let bps = nb as f64 * steps as f64 / loop_s;
 
     println!("maizedem {} bonded stalk benchmark", VERSION);
     println!("  spheres {n} ({rings} rings x {N_PER_RING}), bonds {nb}, ring radius {ring_r:.6e} m");
+    if n_big > 0 {
+        println!("  + {n_big} Fixed spheres of r {R_BIG:e} m beside the stalk ({big_pairs} Verlet pairs with it)");
+    }
     println!(
         "  dt {DT:e} s (stability: Rayleigh {:.3e} s, bonds {:.3e} s), warm-up {warmup}, timed {steps} steps",
         limit.rayleigh, limit.bond
@@ -185,8 +279,25 @@ fn main() {
         cap.particles, cap.bonds, cap.contacts, w.skin()
     );
     println!(
-        "  memory: {} B/particle, {} B/bond, {} B/contact slot, gather {:.2} MB, total {:.2} MB",
-        mem.per_particle, mem.per_bond, mem.per_contact, mem.gather as f64 / 1e6, mem.total as f64 / 1e6
+        "  records: Particle {} B, Bond {} B, Pair {} B (contact slot: pair + rebuild scratch)",
+        size_of::<Particle>(),
+        size_of::<Bond>(),
+        size_of::<maizedem_core::contact::Pair>()
+    );
+    println!(
+        "  memory: {share_particle:.1} B/particle, {share_bond} B/bond, {share_contact} B/contact slot (all buffers; gather {:.2} MB, \
+grid buckets {:.2} MB); buffers {:.2} MB; resident {:.2} MB (peak {:.2} MB)",
+        mem.gather as f64 / 1e6,
+        mem.cell_buckets as f64 / 1e6,
+        mem.total as f64 / 1e6,
+        rss as f64 / 1e6,
+        hwm as f64 / 1e6
+    );
+    println!(
+        "  detection: first step (builds the lists) {first_ms:.2} ms; grid pass of a rebuild: {levels} levels {multi_seen} candidates \
+{:.2} ms, one grid {single_seen} candidates {:.2} ms ({multi_near} pairs in reach)",
+        multi_us / 1e3,
+        single_us / 1e3
     );
     println!("  threads {threads}; set-up {setup_s:.3} s; timed loop {loop_s:.4} s");
     println!("  {pps:.4e} particle-steps/s, {bps:.4e} bond-steps/s, {:.1} ns per step per particle", loop_s / (n as f64 * steps as f64) * 1e9);
@@ -213,7 +324,9 @@ fn main() {
 \"rebuilds\": {}, \"rebuilds_timed\": {}, \"contacts\": {}, \"ke\": {:e}, \"ke_halfstep\": {ke_half:e}, \
 \"bond_energy\": {:e}, \"probe_ring\": {probe_ring}, \"probe_dz\": {:e}, \"top_dz\": {top_dz:e}, \
 \"bytes_per_particle\": {}, \"bytes_per_bond\": {}, \"bytes_per_contact\": {}, \"bytes_total\": {}, \
-\"cap_contacts\": {}, \"skin\": {:e}}}",
+\"cap_contacts\": {}, \"skin\": {:e}, \"big_spheres\": {n_big}, \"share_particle\": {share_particle}, \"share_bond\": {share_bond}, \
+\"share_contact\": {share_contact}, \"rss\": {rss}, \"rss_peak\": {hwm}, \"first_step_ms\": {first_ms}, \"levels\": {levels}, \
+\"grid_candidates\": {multi_seen}, \"grid_us\": {multi_us}, \"single_grid_candidates\": {single_seen}, \"single_grid_us\": {single_us}}}",
         VERSION,
         d.contact_candidates,
         d.contact_candidates,

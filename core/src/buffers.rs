@@ -41,16 +41,17 @@ impl Capacity {
         let per_contact = 2 * size_of::<Pair>();
         let per_geometry_contact = 2 * size_of::<WallPair>();
         let gather = self.gather_bytes();
+        let cell_buckets = size_of::<u32>() * (self.cell_buckets() + 1);
         let total = gather
             + per_particle * self.particles
-            + 2 * size_of::<u32>() * self.cell_buckets()
+            + cell_buckets
             + size_of::<Clump>() * self.clumps
             + per_bond * self.bonds
             + per_contact * self.contacts
             + per_geometry_contact * self.geometry_contacts
             + size_of::<GeometryBody>() * self.geometry_bodies
             + size_of::<ShapeEntry>() * self.shapes;
-        MemoryReport { per_particle, per_bond, per_contact, per_geometry_contact, gather, total }
+        MemoryReport { per_particle, per_bond, per_contact, per_geometry_contact, gather, cell_buckets, total }
     }
 
     /// Bytes of the buffers of the parallel gather ([`crate::gather`]): what
@@ -78,6 +79,8 @@ pub struct MemoryReport {
     pub per_geometry_contact: usize,
     /// The parallel gather's per-item loads and adjacency (0 without the feature `parallel`).
     pub gather: usize,
+    /// The cell grid's bucket table (≈ 2–4 × 4 B per particle slot).
+    pub cell_buckets: usize,
     /// All buffers.
     pub total: usize,
 }
