@@ -188,7 +188,13 @@ fn main() {
     };
     let big_reach = R_P + R_BIG + SKIN;
     let big_pairs: usize = (0..n_big)
-        .map(|k| positions[N_PER_RING..].iter().filter(|p| (**p - big_at(k)).norm_squared() < big_reach * big_reach).count())
+        .map(|k| {
+            // Only the rings within reach in z (ring j at z = r + j dz), not the Fixed ring 0.
+            let z = big_at(k).z;
+            let ring = |z: f64| (((z - R_P) / DZ).max(0.0) as usize).min(rings);
+            let (lo, hi) = (ring(z - big_reach).max(1), (ring(z + big_reach) + 1).min(rings));
+            positions[lo.min(hi) * N_PER_RING..hi * N_PER_RING].iter().filter(|p| (**p - big_at(k)).norm_squared() < big_reach * big_reach).count()
+        })
         .sum();
     let verlet_pairs = verlet_pairs + big_pairs;
     // The stalk barely moves (sub-µm), so the list size does not change; 1 % headroom.
