@@ -131,7 +131,8 @@ impl<U: DerefMut<Target = [u32]>, C: DerefMut<Target = [[i32; 3]]>> CellGrid<U, 
     /// `skin`) when the sizes are within a factor 2 or the bucket table is too small to share.
     pub fn build_levels(&mut self, particles: &[Particle], r_max: f64, skin: f64) {
         let r_min = particles.iter().fold(f64::INFINITY, |m, p| m.min(p.radius));
-        if !(r_max >= 2.0 * r_min) {
+        // Within a factor 2 (or no particles: r_min = ∞), one level.
+        if r_max < 2.0 * r_min {
             return self.build(particles, 2.0 * r_max + skin);
         }
         // Size classes: count and largest radius of each (thresholds doubled, so exact).
@@ -193,9 +194,9 @@ impl<U: DerefMut<Target = [u32]>, C: DerefMut<Target = [[i32; 3]]>> CellGrid<U, 
             self.cells[i] = c;
             self.starts[l.bucket(c) + 1] += 1;
             if self.levels > 1 {
-                for a in 0..3 {
-                    l.lo[a] = l.lo[a].min(c[a]);
-                    l.hi[a] = l.hi[a].max(c[a]);
+                for (a, &x) in c.iter().enumerate() {
+                    l.lo[a] = l.lo[a].min(x);
+                    l.hi[a] = l.hi[a].max(x);
                 }
             }
         }
