@@ -51,7 +51,7 @@ const NO_LEVEL: Level = Level { lower: 0.0, inv: 1.0, base: 0, mask: 0, lo: [i32
 /// different levels is found once, from its smaller particle, and a coarse cell's 27
 /// neighbours hold few spheres. The levels share one bucket table, cut into disjoint
 /// power-of-two ranges, so the buffers are those of a single grid. With sizes within a factor
-/// 2 there is one level and everything is the single grid of before.
+/// 2 there is one level: a plain single grid (the same hash, cells and pair order).
 pub struct CellGrid<U, C> {
     /// Bucket starts (buckets + 1 entries).
     starts: U,
