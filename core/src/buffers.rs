@@ -30,7 +30,7 @@ pub struct Capacity {
 impl Capacity {
     /// Hash buckets of the cell grid: the next power of two ≥ 2 × particles (at least 64).
     pub fn cell_buckets(&self) -> usize {
-        (2 * self.particles).max(64).next_power_of_two()
+        self.particles.saturating_mul(2).max(64).checked_next_power_of_two().unwrap_or(usize::MAX)
     }
 
     /// Bytes of the buffers per particle, bond and contact slot, and in total. Saturates at
@@ -42,10 +42,11 @@ impl Capacity {
         let per_contact = 2 * size_of::<Pair>();
         let per_geometry_contact = 2 * size_of::<WallPair>();
         let gather = self.gather_bytes();
+        let cell_buckets = size_of::<u32>().saturating_mul(self.cell_buckets().saturating_add(1));
         let total = [
             gather,
             per_particle.saturating_mul(self.particles),
-            (2 * size_of::<u32>()).saturating_mul(self.cell_buckets()),
+            cell_buckets,
             size_of::<Clump>().saturating_mul(self.clumps),
             per_bond.saturating_mul(self.bonds),
             per_contact.saturating_mul(self.contacts),
@@ -55,7 +56,7 @@ impl Capacity {
         ]
         .iter()
         .fold(0usize, |a, &b| a.saturating_add(b));
-        MemoryReport { per_particle, per_bond, per_contact, per_geometry_contact, gather, total }
+        MemoryReport { per_particle, per_bond, per_contact, per_geometry_contact, gather, cell_buckets, total }
     }
 
     /// Bytes of the buffers of the parallel gather ([`crate::gather`]): what
@@ -95,6 +96,8 @@ pub struct MemoryReport {
     pub per_geometry_contact: usize,
     /// The parallel gather's per-item loads and adjacency (0 without the feature `parallel`).
     pub gather: usize,
+    /// The cell grid's bucket table (≈ 2–4 × 4 B per particle slot).
+    pub cell_buckets: usize,
     /// All buffers.
     pub total: usize,
 }
