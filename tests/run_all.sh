@@ -16,8 +16,8 @@ cargo build -p maizedem-core
 step "Rust tests (all crates)"
 cargo test --workspace
 
-step "core on 1, 2, 3 threads gives the same bits (feature parallel)"
-cargo test -p maizedem-core --features parallel --test parallel
+step "core's tests on their own, with 1, 2, 3 threads giving the same bits (feature parallel)"
+cargo test -p maizedem-core --features parallel
 
 step "benchmark example still builds"
 cargo build --release -p maizedem-core --features std --example bench_stalk
