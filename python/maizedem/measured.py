@@ -86,6 +86,7 @@ def metrics_table():
     d_e1 = PLANT["average_plant"]["d_e1_N_mm"]
     t[("CB", "F_max", "N")] = {0: (fit(cb["F_max_vs_d_e1"], d_e1), f"Eq. 4.26 at d_e1 = {d_e1} mm")}
     t[("CB", "DoP", "mm")] = {0: (fit(cb["DoP_vs_d_e1"], d_e1), f"Eq. 4.25 at d_e1 = {d_e1} mm")}
+    t[("CB", "phi_ultimate_over_peak", "1")] = {0: (cb["results"]["ratio_ultimate_to_peak_mean"], "4.2.4 mean ultimate/peak (n = 20)")}
     t[("ED", "F_detach", "N")] = {0: (MEAS["ED"]["pooled_mean_N"], "4.2.6 pooled mean (n = 20)")}
     ec = MEAS["EC"]
     drop_mm = float(APPARATUS["EC"]["drop_height_mm"])  # H (3.5: a 1 m drop)
@@ -112,6 +113,9 @@ def spread(experiment, quantity, p):
         cr, ci = MEAS["EC"][f"{key}_{orient}_mean"], MEAS["EC"][f"{key}_{orient}_ci95"]
         h = float(APPARATUS["EC"]["drop_height_mm"])
         return {"lo": h * (cr - ci) ** 2, "hi": h * (cr + ci) ** 2, "kind": "95 % CI of the mean CR (4.2.6), as h = CR² H"}
+    if experiment == "CB" and quantity == "phi_ultimate_over_peak":
+        lo, hi = MEAS["CB"]["results"]["ratio_range"]
+        return {"lo": float(lo), "hi": float(hi), "kind": "range over the 20 stalks (4.2.4)"}
     if experiment == "CB" and quantity in ("F_max", "DoP"):
         lo, hi = MEAS["CB"]["F_max_vs_d_e1"]["quoted_range_N"] if quantity == "F_max" else MEAS["CB"]["DoP_vs_d_e1"]["quoted_range_mm"]
         return {"lo": float(lo), "hi": float(hi), "kind": "range over the 20 stalks (4.2.4)"}

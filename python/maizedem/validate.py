@@ -8,7 +8,7 @@ compared with the thesis's measurements (data/measurements.toml).
 
 Writes report.json ({metrics: [{experiment, internode, quantity, unit, measured, simulated,
 rel_error, source, role, spread, quasi_static}], summary: {held_out: {n, within_15pct,
-within_30pct}, fitted: {...}, n, within_15pct, within_30pct, seed_used_in_fit, ...},
+within_30pct}, fitted: {...}, n, within_15pct, within_30pct, seed_used_in_fit, cb_regime, ...},
 quasi_static: [{spec, index, ok}]}), report.md (the held-out score first) and PNG plots.
 A metric's role, "fitted" or "held_out", comes from the set file's `[fit] fitted_on`
 (fit_declaration); a set without it is refused.
@@ -34,6 +34,7 @@ from . import fmu, measured
 PRELOAD = {e: float(measured.APPARATUS[e]["preload_N"]) for e in ("SC", "LC", "TB", "CB")}
 KAPPA_END = {e: float(measured.APPARATUS[e]["kappa_end"]) for e in ("SC", "LC")}
 STROKE_TB_M = measured.APPARATUS["TB"]["stroke_mm"] / 1000.0
+STROKE_CB_M = measured.APPARATUS["CB"]["stroke_mm"] / 1000.0
 
 
 EXPERIMENTS = ("SC", "LC", "TB", "DC", "CB", "ED", "EC")
@@ -96,9 +97,12 @@ def quasi_static(exp, p, run):
     """{index, ok, max_in_window, max_at_mm} of a run of a quasi-static test: `index` is the
     probe `quasi_static_index` (KE / tool work) at the end of the window its features read
     (SC, LC: κ = 0.75 after the preload; TB: the 30 mm stroke; interpolated in the tool's
-    travel; CB: the run's last sample), ok when it is at most QUASI_STATIC_LIMIT; the largest
-    value inside the window (from the preload) and where, for information. None for the
-    other tests or a run without the probe."""
+    travel; CB: the larger of its values at the peak force and at the run's last sample, where
+    F_max, DoP and φ are read: at the end alone the work the tool lost to breaking bonds and
+    contact damping hides an impact, 0.029 at the default rate against 0.139 at its peak,
+    docs/numerics.md), ok when it is at most QUASI_STATIC_LIMIT; `regime` "quasi-static" or
+    "dynamic"; the largest value inside the window (from the preload) and where, for
+    information. None for the other tests or a run without the probe."""
     c = run["curves"]
     q = c.get("quasi_static_index")
     if exp not in QUASI_STATIC_EXPERIMENTS or q is None or len(q) == 0:
@@ -109,7 +113,8 @@ def quasi_static(exp, p, run):
         return None
     ss, qq = s0[m], q[m]
     if exp == "CB":
-        end, val = float(ss[-1]), float(q[-1])
+        f = np.asarray(c["tool_force"], dtype=float)
+        end, val = float(ss[-1]), max(float(q[-1]), float(q[int(np.argmax(f))]))
     else:
         end = KAPPA_END[exp] * measured.virtual_diameter_mm(p) * 1e-3 if exp in ("SC", "LC") else STROKE_TB_M
         val = float(np.interp(end, ss, qq)) if ss[-1] >= end else float(qq[-1])
@@ -119,7 +124,8 @@ def quasi_static(exp, p, run):
     # kinetic energy weighs more; the flag is the end value, as the features are read there)
     w = np.where((ss <= end) & np.isfinite(qq), qq, -np.inf)
     k = int(np.argmax(w))
-    return {"index": val, "ok": bool(val <= QUASI_STATIC_LIMIT),
+    ok = bool(val <= QUASI_STATIC_LIMIT)
+    return {"index": val, "ok": ok, "regime": "quasi-static" if ok else "dynamic",
             "max_in_window": float(w[k]) if math.isfinite(w[k]) else None, "max_at_mm": float(ss[k] * 1e3)}
 
 
@@ -146,10 +152,13 @@ def summarise(metrics, decl, seed):
             "not_quasi_static": len(flagged), "quasi_static_limit": QUASI_STATIC_LIMIT}
 
 
-def run_specs(experiments, internodes, set_name, resolution, seed=0):
+def run_specs(experiments, internodes, set_name, resolution, seed=0, cb_rate=None):
     """(experiment, internode, scenario) of every run. `seed` (packing and bond strengths;
     0, the default, is not written) goes into every scenario, so a report can be repeated
-    over seeds to see how much of its score is the realisations the set was fitted on."""
+    over seeds to see how much of its score is the realisations the set was fitted on.
+    `cb_rate` (None: the lab's default, an impact) is CB's loading-rate factor: a
+    quasi-static CB needs ~10^5-10^6 steps (docs/numerics.md, "CB: what sets the time step
+    and what a quasi-static run costs"), which the main job cannot afford."""
     if not isinstance(seed, int) or seed < 0:
         raise ValueError(f"seed must be a non-negative integer, not {seed!r}")
     specs = []
@@ -158,8 +167,10 @@ def run_specs(experiments, internodes, set_name, resolution, seed=0):
     for e in ("SC", "LC", "TB", "DC"):
         if e in experiments:
             specs += [(e, p, f"{e}?internode={p}&{base}") for p in internodes]
+    if cb_rate is not None and not (cb_rate >= 1 and math.isfinite(cb_rate)):
+        raise ValueError(f"cb_rate must be a loading-rate factor >= 1, not {cb_rate!r}")
     if "CB" in experiments:
-        specs.append(("CB", 0, f"CB?{base}"))
+        specs.append(("CB", 0, f"CB?{base}" + (f"&rate={cb_rate:g}" if cb_rate is not None else "")))
     if "ED" in experiments:
         specs.append(("ED", 0, f"ED?{base}"))
     if "EC" in experiments:
@@ -293,6 +304,9 @@ def features(exp, p, run):
         k = int(np.argmax(f))
         out[("F_max", "N")] = float(f[k])
         out[("DoP", "mm")] = float(s[k] * 1e3)
+        # 4.2.4's ultimate/peak ratio: the force at the end of the 200 mm stroke over the
+        # peak (the curve "drops to about one-fifth", 4.3.2); NaN if the run ends short
+        out[("phi_ultimate_over_peak", "1")] = float(f[-1] / f[k]) if s[-1] >= STROKE_CB_M * (1 - 1e-6) and f[k] > 0 else float("nan")
     elif exp == "ED":
         # the engine's running maximum, while the ear is attached, of the deck force as the
         # testing machine recorded it (means over its 100 Hz samples; ed.rs); after the
@@ -518,13 +532,15 @@ def main(argv=None):
     ap.add_argument("--internodes", default="1,2,3,4,5,6,7,8,9,10")
     ap.add_argument("--seed", type=int, default=0, help="seed of the core packing and the drawn bond strengths in every run "
                     "(0, the default; a fitted set's [fit] seeds lists the seeds it was fitted at)")
+    ap.add_argument("--cb-rate", type=float, default=None, metavar="R", help="CB's loading-rate factor (default: the lab's, "
+                    "14400, an impact); a quasi-static CB needs R <~ 200-800 and hours (docs/numerics.md)")
     ap.add_argument("--vtk", default=None, metavar="DIR", help=f"also write {VTK_FRAMES + 1} VTK frames of every run into DIR (ParaView)")
     args = ap.parse_args(argv)
     args.set = args.set or DEFAULT_SET[args.resolution]
     experiments = args.only.split(",")
     internodes = [int(x) for x in args.internodes.split(",")]
     try:
-        specs = run_specs(experiments, internodes, args.set, args.resolution, args.seed)
+        specs = run_specs(experiments, internodes, args.set, args.resolution, args.seed, args.cb_rate)
         decl = fit_declaration(args.set)  # before any run: a set without it is refused
     except ValueError as err:
         ap.error(str(err))
@@ -557,6 +573,7 @@ def main(argv=None):
     metrics.sort(key=lambda m: (m["experiment"], m["quantity"], m["internode"]))
     n = len(metrics)
     summary = summarise(metrics, decl, args.seed)
+    summary["cb_regime"] = cb_regime(runs)
     by_group = summary_by_group(metrics)
     shape = curve_shape(metrics)
     effects = model_effects(args.set)
@@ -577,6 +594,30 @@ def main(argv=None):
           f"fitted: {summary['fitted']['n']}, {summary['fitted']['within_15pct']}, {summary['fitted']['within_30pct']}; "
           f"report {out / 'report.md'}")
     return 0 if not failures else 1
+
+
+def cb_regime(runs):
+    """{spec, speed_m_per_s, index, regime} of the CB run (None without one): whether CB ran
+    as the thesis's quasi-static bend or as an impact (its KE/W, the larger of the values at
+    the peak force and at the end of the stroke, above QUASI_STATIC_LIMIT: `quasi_static`);
+    the tool speed is the stroke over the run's duration."""
+    r = runs.get(("CB", 0))
+    q = quasi_static("CB", 0, r) if r else None
+    if not q:
+        return None
+    return {"spec": r["spec"], "speed_m_per_s": STROKE_CB_M / r["duration"], "index": q["index"],
+            "regime": "quasi-static bend" if q["ok"] else "impact"}
+
+
+def cb_regime_words(c):
+    """report.md's sentence on what CB was."""
+    if c["regime"] == "quasi-static bend":
+        return (f"CB ran as a quasi-static bend: tool {c['speed_m_per_s']:.3g} m/s, KE/W {c['index']:.3g} at the peak force "
+                f"and the end of the stroke, the larger (≤ {QUASI_STATIC_LIMIT:g}).")
+    return (f"**CB ran as an impact, not the thesis's quasi-static bend**: tool {c['speed_m_per_s']:.3g} m/s, KE/W "
+            f"{c['index']:.3g} at the peak force or the end of the stroke, the larger (> {QUASI_STATIC_LIMIT:g}), so its held-out F_max, DoP and φ are those "
+            "of an impact. A quasi-static CB (`--cb-rate`) needs ~10^5–10^6 steps, hours on one core (docs/numerics.md, "
+            "\"CB: what sets the time step and what a quasi-static run costs\").")
 
 
 def score_words(sc):
@@ -607,6 +648,8 @@ def report_head(args, summary, by_group, effects, wall):
         lines += [f"Not quasi-static: {summary['not_quasi_static']} metrics come from runs of a quasi-static test whose kinetic energy "
                   f"exceeds {summary['quasi_static_limit']:g} of the tool's work at the end of the feature window (KE/W, marked "
                   "⚠ in the table): their forces carry inertia the test did not have.", ""]
+    if summary.get("cb_regime"):
+        lines += [cb_regime_words(summary["cb_regime"]), ""]
     lines += ["| group | n | within 15 % | within 30 % | held out: n, 15 %, 30 % | fitted: n, 15 %, 30 % |", "|---|---|---|---|---|---|"]
     trip = lambda v: f"{v['n']}, {v['within_15pct']}, {v['within_30pct']}"  # noqa: E731
     lines += [f"| {g} | {v['n']} | {v['within_15pct']} | {v['within_30pct']} | {trip(v['held_out'])} | {trip(v['fitted'])} |"

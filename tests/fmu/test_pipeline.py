@@ -925,3 +925,47 @@ def test_bars_mark_held_out_and_draw_the_measured_spread(tmp_path):
     ec = measured.spread("EC", "bounce_steel_axial", 0)
     assert ec["lo"] == pytest.approx(1000 * 0.30 ** 2) and ec["hi"] == pytest.approx(1000 * 0.38 ** 2)
     assert measured.spread("CB", "F_max", 0)["lo"] == 13.0 and measured.spread("SC", "work", 4) is None
+
+
+def _cb_run(index_at_end, speed=72.0, drop_to=0.2):
+    """A synthetic CB run: the tool at `speed` over the 200 mm stroke, the force rising to a
+    peak of 20 N at 120 mm and falling linearly to `drop_to` × 20 N at the end, KE/W rising
+    linearly to `index_at_end`."""
+    s = np.linspace(0.0, validate.STROKE_CB_M, 401)
+    f = np.where(s <= 0.12, 20.0 * s / 0.12, 20.0 * (1 - (1 - drop_to) * (s - 0.12) / (validate.STROKE_CB_M - 0.12)))
+    dur = validate.STROKE_CB_M / speed
+    return {"spec": "CB?set=calibrated-coarse&resolution=coarse", "duration": dur,
+            "curves": {"time": s / speed, "tool_displacement": s, "tool_force": f, "quasi_static_index": index_at_end * s / s[-1]}}
+
+
+def test_cb_says_whether_it_bent_or_hit_and_reads_phi():
+    hit, bend = _cb_run(0.6), _cb_run(0.01, speed=0.5)
+    f = validate.features("CB", 0, bend)
+    assert f[("F_max", "N")] == pytest.approx(20.0) and f[("DoP", "mm")] == pytest.approx(120.0)
+    assert f[("phi_ultimate_over_peak", "1")] == pytest.approx(0.2)
+    short = {"spec": bend["spec"], "duration": bend["duration"], "curves": {k: v[:300] for k, v in bend["curves"].items()}}
+    assert math.isnan(validate.features("CB", 0, short)[("phi_ultimate_over_peak", "1")])  # no end of stroke, no ultimate
+    # φ is a held-out metric with the thesis's range as its spread
+    ms = validate.compare("CB", 0, bend, measured.metrics_table(), validate.fit_declaration("calibrated-coarse"))
+    phi = next(m for m in ms if m["quantity"] == "phi_ultimate_over_peak")
+    assert phi["measured"] == pytest.approx(0.1727) and phi["role"] == "held_out" and phi["spread"]["lo"] == 0.08
+    # the regime: an impact above the limit, a bend below, said in report.md
+    h, b = validate.cb_regime({("CB", 0): hit}), validate.cb_regime({("CB", 0): bend})
+    assert h["regime"] == "impact" and h["speed_m_per_s"] == pytest.approx(72.0) and not validate.quasi_static("CB", 0, hit)["ok"]
+    assert b["regime"] == "quasi-static bend" and validate.quasi_static("CB", 0, bend)["regime"] == "quasi-static"
+    assert "CB ran as an impact" in validate.cb_regime_words(h) and "quasi-static bend: tool 0.5 m/s" in validate.cb_regime_words(b)
+    assert validate.cb_regime({}) is None
+    # the default rate's run: KE/W 0.139 at the peak, 0.029 at the end (the work lost to
+    # breaking bonds hides the impact there): read at the peak too, it is an impact
+    masked = _cb_run(0.029)
+    qs = masked["curves"]["quasi_static_index"].copy()
+    qs[int(np.argmax(masked["curves"]["tool_force"]))] = 0.139
+    masked["curves"]["quasi_static_index"] = qs
+    assert validate.quasi_static("CB", 0, masked)["index"] == pytest.approx(0.139)
+    assert validate.cb_regime({("CB", 0): masked})["regime"] == "impact"
+    # --cb-rate reaches CB's scenario only
+    specs = validate.run_specs(["SC", "CB"], [4], "calibrated-coarse", "coarse", cb_rate=400)
+    assert [s for _, _, s in specs] == ["SC?internode=4&set=calibrated-coarse&resolution=coarse",
+                                         "CB?set=calibrated-coarse&resolution=coarse&rate=400"]
+    with pytest.raises(ValueError):
+        validate.run_specs(["CB"], [4], "calibrated-coarse", "coarse", cb_rate=0.5)
