@@ -1,7 +1,8 @@
 //! Quasi-static check of the loading-rate scaling (SPEC 2.5): TB and SC on the coarse IN-4
 //! (and LC on IN-8, Section B) at the experiment's default rate and at half of it. Halving the acceleration must move
 //! the TB peak force and the SC work to κ = 0.75 (Eq. 3.12 from the preload, 2 N) by < 5 %,
-//! and SC must end with kinetic energy ≪ tool work (quasi_static_index < 0.05).
+//! SC must end with kinetic energy ≪ tool work (quasi_static_index < 0.05), and TB must have
+//! quasi_static_index < 0.05 at its peak (where F_max is read).
 //!
 //! Both run on the default set of the coarse resolution (calibrated-coarse, the one the main
 //! job uses): a softer set has slower waves, so the rate that is quasi-static depends on it.
@@ -10,6 +11,13 @@
 //! with this set; the measured DoP is 6.2–8.5 mm), the peak (every step) as the mean of
 //! three plants, ~6 min; `MAIZEDEM_QS_FULL=1` runs the whole stroke. Results of earlier
 //! runs: docs/numerics.md, "The quasi-static test".
+//!
+//! The density scaling (`mass`) has no check of its own beyond
+//! `density_scaling_is_rate_scaling_in_stretched_time`: with gravity 0, `mass=S` is the rate
+//! × √S bit for bit, so the rate checks here cover it at the acceleration factor rate × √mass.
+//! CB's check (`cb_peak_is_rate_independent`, the same for its peak, DoP and φ) is ignored: a
+//! quasi-static CB takes hours (docs/numerics.md, "CB: what sets the time step and what a
+//! quasi-static run costs").
 //!
 //! `cargo test -p maizedem-lab --test quasi_static -- --nocapture` prints the figures.
 
@@ -79,9 +87,16 @@ fn tb_fraction() -> f64 {
 /// Run experiment `name` on the coarse IN-`internode` (plant `seed`: packing and bond
 /// strengths) at `rate` for `fraction` of its duration.
 fn run(name: &str, internode: usize, rate: f64, fraction: f64, seed: u64) -> Curve {
+    run_scaled(name, &format!("internode={internode}&seed={seed}"), rate, 1.0, fraction).0
+}
+
+/// Run experiment `name` with `options` (on the coarse resolution) at `rate` and density
+/// scale `mass` for `fraction` of its duration; also its time step.
+fn run_scaled(name: &str, options: &str, rate: f64, mass: f64, fraction: f64) -> (Curve, f64) {
     // The default set of the coarse resolution (calibrated-coarse): the one the main job runs.
-    let mut o = Options::parse(&format!("internode={internode}&resolution=coarse&seed={seed}")).unwrap();
+    let mut o = Options::parse(&format!("{options}&resolution=coarse")).unwrap();
     o.rate = Some(rate);
+    o.mass = mass;
     let mut s = Scenario::from_file(experiment::build(name, &o).unwrap()).unwrap();
     if fraction < 1.0 {
         let d = s.duration() * fraction;
@@ -101,7 +116,7 @@ fn run(name: &str, internode: usize, rate: f64, fraction: f64, seed: u64) -> Cur
     }
     c.peak_every_step = r.output(ip).unwrap();
     c.secs = t0.elapsed().as_secs_f64();
-    c
+    (c, r.dt())
 }
 
 /// The experiment at its default rate and at half of it, run side by side.
@@ -152,12 +167,40 @@ fn tb_peak_force_is_rate_independent() {
         for (c, k) in [(&fast, kf), (&slow, ks)] {
             assert!(fraction == 1.0 || k < c.f.len() * 9 / 10, "TB: the force still rises at the end of the window ({:.1} mm)", c.s[c.s.len() - 1] * 1e3);
         }
+        // KE/W where F_max is read (the sampled peak), as the validation's limit
+        for (c, k, r) in [(&fast, kf, rate), (&slow, ks, 0.5 * rate)] {
+            assert!(c.qsi[k] < 0.05, "TB seed {seed} at rate {r}: KE/W = {:.3} at the peak: not quasi-static", c.qsi[k]);
+        }
         mf += pf / seeds.len() as f64;
         ms += ps / seeds.len() as f64;
     }
     let d = change(mf, ms);
     println!("TB IN-4 coarse, means of 3 plants: peak {mf:.2} vs {ms:.2} N at rates {rate} vs {}; change {:.2} %", 0.5 * rate, 100.0 * d);
     assert!(d < TOLERANCE, "TB mean peak force moves by {:.2} % when the rate is halved", 100.0 * d);
+}
+
+/// Density scaling is loading-rate scaling in stretched time: with gravity 0 (every stalk
+/// experiment) nothing in the model has a time scale of its own (Hertz–Mindlin with
+/// restitution damping ∝ √(k m), the non-viscous damping ι, rate-independent bonds and
+/// plasticity), so `mass=S` at `rate=R` is the run at `rate=R·√S` with time stretched by √S:
+/// dt × √S, the same steps, the same curves against the tool's travel. So the quasi-static
+/// check of the rate (the tests below) is the check of the density scaling too, at the
+/// acceleration factor rate × √mass; and density scaling cannot make a run cheaper than the
+/// rate that gives the same acceleration (CB: docs/numerics.md, "CB: what sets the time
+/// step"). S = 4 (√S = 2) scales every product by powers of two: checked bit for bit on the
+/// first fifth of SC (~5000 steps each, a few seconds) and the first fiftieth of CB (~160 steps).
+#[test]
+fn density_scaling_is_rate_scaling_in_stretched_time() {
+    for (name, options, rate, fraction) in [("SC", "internode=4", experiment::sc::DEFAULT_RATE, 0.2), ("CB", "", experiment::cb::DEFAULT_RATE, 0.02)] {
+        let (a, dt_a) = run_scaled(name, options, rate, 1.0, fraction);
+        let (b, dt_b) = run_scaled(name, options, 0.5 * rate, 4.0, fraction);
+        assert_eq!(dt_b, 2.0 * dt_a, "{name}: dt × √S");
+        for (k, ((sa, fa), (sb, fb))) in a.s.iter().zip(&a.f).zip(b.s.iter().zip(&b.f)).enumerate() {
+            assert_eq!((sa, fa, a.qsi[k]), (sb, fb, b.qsi[k]), "{name}: sample {k} differs between mass 1, rate {rate} and mass 4, rate {}", 0.5 * rate);
+        }
+        assert!(a.f.iter().any(|&f| f > 1.0), "{name}: the tool loads the sample within the window");
+        println!("{name}: mass 4 at rate {} = mass 1 at rate {rate}, bit for bit over {} samples (dt {dt_a:.4e} vs {dt_b:.4e} s) [{:.1} + {:.1} s]", 0.5 * rate, a.s.len(), a.secs, b.secs);
+    }
 }
 
 #[test]
@@ -223,6 +266,50 @@ fn lc_section_b_is_rate_independent() {
     println!("LC IN-8 coarse, means of 3 plants: F_constant {cf:.2} vs {cs:.2} N, work {wf:.4} vs {ws:.4} J at rates {rate} vs {}; changes {:.2} %, {:.2} %", 0.5 * rate, 100.0 * dc, 100.0 * dw);
     assert!(dc < TOLERANCE && dw < TOLERANCE, "LC IN-8: mean F_constant moves by {:.2} %, mean work by {:.2} % when the rate is halved", 100.0 * dc, 100.0 * dw);
 }
+
+/// CB's quasi-static check, as SC's and TB's: at rate R (`MAIZEDEM_CB_RATE`, default
+/// [`CB_QUASI_STATIC_RATE`]) and R/2 the peak force F_max (every step), its displacement DoP
+/// and the ultimate/peak ratio φ (the force at the end of the 200 mm stroke over the peak,
+/// 4.2.4) move by < 5 %, and both runs have KE/W < 0.05 at the peak and at the end. **Ignored: not run by the test
+/// command or the main job**, for its cost: the default rate takes 4.8·10⁵ steps and R/2
+/// 9.7·10⁵ (dt 4.14·10⁻⁷ s, the node spheres' bonds; rotational-inertia or node-density
+/// scaling would lift dt by ≤ 1.2–1.4×), ~13 ms a step on a quiet core: ~1.7 h and ~3.5 h,
+/// side by side. docs/numerics.md, "CB: what sets the time step and what a quasi-static run
+/// costs". Run it with
+/// `cargo test --release -p maizedem-lab --test quasi_static cb_ -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn cb_peak_is_rate_independent() {
+    let rate = std::env::var("MAIZEDEM_CB_RATE").ok().map(|v| v.parse::<f64>().expect("MAIZEDEM_CB_RATE is a number")).unwrap_or(CB_QUASI_STATIC_RATE);
+    let pre = preload("CB");
+    let stroke = number(&apparatus().unwrap(), "CB", "stroke_mm").unwrap() * 1e-3;
+    let (fast, slow) = std::thread::scope(|sc| {
+        let slow = sc.spawn(|| run_scaled("CB", "", 0.5 * rate, 1.0, 1.0).0);
+        (run_scaled("CB", "", rate, 1.0, 1.0).0, slow.join().unwrap())
+    });
+    let mut feats = Vec::new();
+    for (c, r) in [(&fast, rate), (&slow, 0.5 * rate)] {
+        let (f_max, dop, k) = c.peak(pre);
+        assert!(*c.s.last().unwrap() >= stroke * (1.0 - 1e-6), "CB: the run ends before the stroke");
+        let phi = c.f.last().unwrap() / f_max;
+        let q = *c.qsi.last().unwrap();
+        println!("CB coarse rate {r}: F_max {:.2} N every step ({f_max:.2} N sampled, qsi {:.2e} there), DoP {:.1} mm, φ {phi:.3}, end KE/W {q:.2e} [{:.0} s]", c.peak_every_step, c.qsi[k], dop * 1e3, c.secs);
+        // read where the features are: at the peak and at the end (at the end alone the work
+        // lost to breaking bonds hides an impact: 0.029 there at the default rate, 0.139 at its peak)
+        assert!(q < 0.05 && c.qsi[k] < 0.05, "CB at rate {r}: KE/W = {:.3} at the peak, {q:.3} at the end: not quasi-static", c.qsi[k]);
+        feats.push([c.peak_every_step, dop, phi]);
+    }
+    for (k, name) in ["F_max", "DoP", "φ"].into_iter().enumerate() {
+        let d = change(feats[0][k], feats[1][k]);
+        assert!(d < TOLERANCE, "CB {name} moves by {:.2} % when the rate is halved ({} vs {})", 100.0 * d, feats[0][k], feats[1][k]);
+    }
+}
+
+/// The rate CB's quasi-static check starts from (300 mm/min × 200 = 1 m/s): KE/W ≈ (v / (ω δ))²
+/// for a cantilever pushed at v to δ, with its first mode ω ≈ 2π / 0.07 s (docs/numerics.md),
+/// gives ≲ 0.05 at the peak (δ ≈ 0.12 m) below ~2.6 m/s and a dynamic force swing
+/// √(KE/W) ≲ 5 % below ~0.6 m/s; an estimate, not a measurement.
+const CB_QUASI_STATIC_RATE: f64 = 200.0;
 
 /// Every stalk experiment builds for the ends and the middle of the stalk, with the tool
 /// clear of the sample and the fixed apparatus just touching it (no force before the tool

@@ -19,8 +19,14 @@
 //!   the tool cuts into IN-6 and loses contact after ~65 mm. Bending needs the stroke to take
 //!   many first-mode periods (estimated ~0.08 s, ~2·10⁵ steps): rate ≲ 200 (1 m/s, ~2 h
 //!   CPU) or ≲ 20 (~20 h). With gravity 0, density scaling by S with the rate divided by √S
-//!   is the same run in stretched time (dt ∝ √S; checked: identical outputs), so `mass`
-//!   gains nothing here; both are in the name.
+//!   is the same run in stretched time (dt ∝ √S; bit for bit: lab test
+//!   `density_scaling_is_rate_scaling_in_stretched_time`), so `mass` gains nothing here;
+//!   both are in the name. The step is set by the bond network's translational rows at the
+//!   node spheres (not by their rotational inertia: scaling every sphere's moment of inertia
+//!   would lift dt by ≤ 1.18×, the node spheres' density by ≤ 1.31×), so no scaling that
+//!   keeps the first bending mode makes a quasi-static run affordable; its cost, and the
+//!   quasi-static check `cb_peak_is_rate_independent` (ignored for it): docs/numerics.md,
+//!   "CB: what sets the time step and what a quasi-static run costs".
 //!
 //! Probes: peak force (running max of `tool_force`; the end `tool_force` over it is the
 //! ultimate/peak ratio φ of 4.2.4), the quasi-static index.
