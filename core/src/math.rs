@@ -23,7 +23,7 @@ pub fn zero() -> Vec3 {
 /// every bond in practice) `rotation_vector` takes atan by its series, whose first omitted
 /// term is then below 1e-19 relative: the same value to round-off. libm's atan2, sin and cos
 /// took about 15 % of a bonded step's time (perf, TB of IN-5).
-const SERIES_T2: f64 = 1e-3;
+pub(crate) const SERIES_T2: f64 = 1e-3;
 
 /// The same for `quat_from_rotation_vector`, on the squared half angle h² (h < 0.01 rad: every
 /// step's turn of a particle): first omitted terms of cos h and sin h below 1e-26 relative.

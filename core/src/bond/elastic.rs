@@ -11,7 +11,8 @@ use crate::math::Vec3;
 /// The elastic TBBM law.
 pub struct Elastic;
 
-/// K·u for end rotations `ta`, `tb` and elongation `dl` (the loads on the beam ends).
+/// K·u for end rotations `ta`, `tb` and elongation `dl` (the loads on the beam ends);
+/// [`super::lanes`] repeats it lane-wise.
 #[inline]
 pub fn beam_loads(k: &BondStiffness, dl: f64, ta: &Vec3, tb: &Vec3) -> LocalLoad {
     let sy = ta.y + tb.y;

@@ -12,6 +12,7 @@
 //! depend on a quaternion's length, so the half rotation, the arc and the local frame are
 //! kept unnormalised: no square root or division is spent on them, only one division when
 //! the local frame becomes the rotation matrix that turns the loads into world axes.
+//! [`super::lanes`] repeats these operations on several bonds at once, in the same order.
 
 use super::Bond;
 use crate::math::{rotation_vector_of, shortest_arc, Mat3, Quat, Quaternion, Vec3};

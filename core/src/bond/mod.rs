@@ -3,7 +3,8 @@
 //! A bond is a massless cylindrical beam between two particle centres. One step of a bond
 //! is: [`kinematics`] (co-rotational local deformation from the two particles' poses) →
 //! a [`BondLaw`] (local end loads from the deformation: [`elastic`] or [`plasticity`]) →
-//! [`breakage`] (stresses E.37, E.40, E.43 against the bond's drawn strengths).
+//! [`breakage`] (stresses E.37, E.40, E.43 against the bond's drawn strengths). The step
+//! runs kinematics and the elastic law on several bonds at once ([`lanes`]).
 //!
 //! A new constitutive law is a new module implementing [`BondLaw`] plus one variant of
 //! [`LawKind`] and its arm in [`respond`]. A law that keeps state between steps (plastic
@@ -12,6 +13,7 @@
 pub mod breakage;
 pub mod elastic;
 pub mod kinematics;
+pub mod lanes;
 pub mod plasticity;
 pub mod strength;
 

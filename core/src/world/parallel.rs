@@ -5,9 +5,10 @@
 
 use rayon::prelude::*;
 
-use super::step::{apply_bond, apply_pair, bond_load, clear_particle, damp_particle, pair_load, BondSums, PairSums};
+use super::step::{apply_bond, apply_pair, bond_loads, clear_particle, damp_particle, pair_load, BondSums, PairSums};
 use super::World;
 use crate::body::Motion;
+use crate::bond::lanes::LANES;
 use crate::diagnostics::Diagnostics;
 use crate::error::{Error, Result};
 use crate::gather::Adjacency;
@@ -38,6 +39,14 @@ impl Pool {
     /// inside `self.0.install`, so on this pool.
     fn zip<A: Send, B: Send>(&self, a: &mut [A], b: &mut [B], f: impl Fn(usize, &mut A, &mut B) + Sync) {
         a.par_iter_mut().zip(b.par_iter_mut()).enumerate().with_min_len(MIN_LEN).for_each(|(k, (x, y))| f(k, x, y));
+    }
+}
+
+impl Pool {
+    /// `f(a_chunk, b_chunk)` for the chunks of `len` items of a and b (of one length), in
+    /// parallel.
+    fn zip_chunks<A: Send, B: Send>(&self, a: &mut [A], b: &mut [B], len: usize, f: impl Fn(&mut [A], &mut [B]) + Sync) {
+        a.par_chunks_mut(len).zip(b.par_chunks_mut(len)).with_min_len(MIN_LEN / len).for_each(|(x, y)| f(x, y));
     }
 }
 
@@ -77,7 +86,7 @@ impl<S: Storage> World<S> {
         let n = self.particles.len();
         // Bonds.
         let (nb, ps, classes) = (self.bonds.len(), self.particles.as_slice(), &self.classes[..]);
-        pool.zip(self.bonds.as_mut_slice(), &mut self.bond_loads[..nb], |_, b, l| *l = bond_load(b, ps, classes));
+        pool.zip_chunks(self.bonds.as_mut_slice(), &mut self.bond_loads[..nb], LANES, |b, l| bond_loads(b, ps, classes, l));
         let mut sums = BondSums::start(&mut self.pending_breaks, &mut self.pending_overflow);
         for (k, l) in self.bond_loads[..nb].iter().enumerate() {
             sums.add(k, l);

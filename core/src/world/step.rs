@@ -3,7 +3,8 @@
 use heapless::Vec as HVec;
 
 use crate::body::{Clump, Motion, Particle};
-use crate::bond::{self, breakage, kinematics, Bond, BondClass, BondStatus, FailureMode, MAX_BOND_CLASSES};
+use crate::bond::lanes::{self, LANES};
+use crate::bond::{self, breakage, kinematics, Bond, BondClass, BondStatus, FailureMode, LawKind, MAX_BOND_CLASSES};
 use crate::contact::{self, ClumpRestitution, ContactInput, MeshContacts, Pair, WallPair};
 use crate::detect;
 use crate::diagnostics::Diagnostics;
@@ -204,14 +205,18 @@ impl<S: Storage> World<S> {
         let ps = self.particles.as_mut_slice();
         let classes = &self.classes;
         let mut sums = BondSums::start(&mut self.pending_breaks, &mut self.pending_overflow);
-        for (k, b) in self.bonds.as_mut_slice().iter_mut().enumerate() {
-            let l = bond_load(b, ps, classes);
-            if !l.intact {
-                continue;
+        let mut loads = [BondLoad::EMPTY; LANES];
+        for (c, chunk) in self.bonds.as_mut_slice().chunks_mut(LANES).enumerate() {
+            let loads = &mut loads[..chunk.len()];
+            bond_loads(chunk, ps, classes, loads);
+            for (j, (b, l)) in chunk.iter().zip(loads.iter()).enumerate() {
+                if !l.intact {
+                    continue;
+                }
+                sums.add(c * LANES + j, l);
+                apply_bond(&mut ps[b.a as usize], l, false);
+                apply_bond(&mut ps[b.b as usize], l, true);
             }
-            sums.add(k, &l);
-            apply_bond(&mut ps[b.a as usize], &l, false);
-            apply_bond(&mut ps[b.b as usize], &l, true);
         }
         sums.finish(d);
     }
@@ -542,6 +547,57 @@ pub(super) fn bond_load(b: &mut Bond, ps: &[Particle], classes: &[BondClass]) ->
     }
 }
 
+/// [`bond_load`] of each bond of `bonds` (at most [`LANES`]) into `out`: a full chunk of
+/// intact elastic bonds by the lane kernel (bit-identical, see [`bond::lanes`]), each other
+/// bond, and each lane the kernel hands back, alone. Not inlined: one copy of the kernel
+/// serves the one-thread and the threaded step.
+#[inline(never)]
+pub(super) fn bond_loads(bonds: &mut [Bond], ps: &[Particle], classes: &[BondClass], out: &mut [BondLoad]) {
+    debug_assert!(bonds.len() <= LANES && out.len() == bonds.len());
+    let mut res = [lanes::Lane::default(); LANES];
+    let mut ok = [false; LANES];
+    if let Ok(b) = <&[Bond; LANES]>::try_from(&*bonds) {
+        let mut eligible = [false; LANES];
+        for l in 0..LANES {
+            eligible[l] = b[l].is_intact() && matches!(classes[b[l].class as usize].law, LawKind::Elastic);
+        }
+        if eligible.contains(&true) {
+            let (pa, pb) = (b.each_ref().map(|b| &ps[b.a as usize]), b.each_ref().map(|b| &ps[b.b as usize]));
+            ok = lanes::elastic(
+                b.each_ref(),
+                pa.map(|p| &p.position),
+                pa.map(|p| &p.orientation),
+                pb.map(|p| &p.position),
+                pb.map(|p| &p.orientation),
+                &mut res,
+            );
+            for l in 0..LANES {
+                ok[l] &= eligible[l];
+            }
+        }
+    }
+    for (l, (b, o)) in bonds.iter_mut().zip(out.iter_mut()).enumerate() {
+        if !ok[l] {
+            *o = bond_load(b, ps, classes);
+            continue;
+        }
+        let class = &classes[b.class as usize];
+        let r = &res[l];
+        b.load = r.load;
+        let breaks = if class.can_break() { breakage::check(&breakage::stresses(&b.stiffness, &r.load), &b.strength) } else { None };
+        *o = BondLoad {
+            force: r.force,
+            torque_a: r.torque_a,
+            torque_b: r.torque_b,
+            strain_energy: r.strain_energy,
+            plastic_work: 0.0,
+            iota: class.damping,
+            intact: true,
+            breaks,
+        };
+    }
+}
+
 /// Add bond loads `l` to end A (`side_b` false) or B.
 #[inline]
 pub(super) fn apply_bond(p: &mut Particle, l: &BondLoad, side_b: bool) {
@@ -799,5 +855,109 @@ fn harmonic(a: f64, b: f64) -> f64 {
         a
     } else {
         a * b / (a + b)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bond::{kinematics::initial_frames, BondStiffness, PlasticParams};
+    use crate::math::quat_from_rotation_vector;
+
+    /// A pseudo-random stream in [−1, 1).
+    struct Lcg(u64);
+    impl Lcg {
+        fn next(&mut self) -> f64 {
+            self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (self.0 >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+        }
+        fn vec(&mut self) -> Vec3 {
+            Vec3::new(self.next(), self.next(), self.next())
+        }
+    }
+
+    fn bits(l: &BondLoad) -> [u64; 12] {
+        let v = [l.force, l.torque_a, l.torque_b];
+        let mut out = [0; 12];
+        for (i, x) in v.iter().flat_map(|v| v.iter()).enumerate() {
+            out[i] = x.to_bits();
+        }
+        out[9] = l.strain_energy.to_bits();
+        out[10] = l.plastic_work.to_bits();
+        out[11] = l.iota.to_bits();
+        out
+    }
+
+    /// Chunks of bonds through `bond_loads` equal `bond_load` bond by bond, bit for bit:
+    /// small and large turns (series and atan2 rotation vectors), half-turned bonds (the
+    /// shortest arc's fallback), broken and plastic bonds among elastic ones.
+    #[test]
+    fn lane_kernel_is_bit_identical_to_one_bond_path() {
+        let mut rng = Lcg(11);
+        let classes = [
+            BondClass { tensile_strength: 1e6, shear_strength: 1e6, ..BondClass::elastic(1e9, 0.3) },
+            BondClass::elastic(4e9, 0.2),
+            BondClass {
+                law: LawKind::Plastic(PlasticParams { yield_stress: 1e6, hardening_modulus: 1e7, axial: true, bending: true }),
+                ..BondClass::elastic(1e9, 0.3)
+            },
+        ];
+        let n = 64;
+        let mut ps = [Particle::EMPTY; 128];
+        let mut bonds = [Bond::EMPTY; 64];
+        let mut lanes_taken = 0;
+        for round in 0..200 {
+            for k in 0..n {
+                let (a, b) = (2 * k, 2 * k + 1);
+                let pa = rng.vec() * 0.01;
+                let rest = 1e-3 * (1.0 + rng.next().abs());
+                let pb0 = pa + rng.vec().normalize() * rest;
+                let qa0 = quat_from_rotation_vector(&(rng.vec() * 3.0));
+                let qb0 = quat_from_rotation_vector(&(rng.vec() * 3.0));
+                let (fa, fb) = initial_frames(&pa, &qa0, &pb0, &qb0);
+                let class = [0u16, 1, 1, 1, 1, 1, 2][(round + k) % 7];
+                bonds[k] = Bond {
+                    a: a as u32,
+                    b: b as u32,
+                    class,
+                    frame_in_a: fa,
+                    frame_in_b: fb,
+                    stiffness: BondStiffness::new(&classes[class as usize], 0.5e-3, 0.5e-3, rest),
+                    strength: [1e3 * (1.0 + rng.next()), 1e9, 1e4],
+                    status: if (round * 7 + k) % 29 == 0 { BondStatus::Broken(FailureMode::Shear) } else { BondStatus::Intact },
+                    ..Bond::EMPTY
+                };
+                let scale = [1e-9, 1e-5, 1e-3, 1e-2, 0.05, 0.35][(round + 3 * k) % 6];
+                let mut pb = pb0 + rng.vec() * (scale * rest);
+                if (round + k) % 23 == 0 {
+                    pb = pa - (pb0 - pa); // turned half round
+                }
+                ps[a].position = pa;
+                ps[b].position = pb;
+                ps[a].orientation = quat_from_rotation_vector(&(rng.vec() * scale)) * qa0;
+                ps[b].orientation = quat_from_rotation_vector(&(rng.vec() * scale)) * qb0;
+            }
+            let mut want_bonds = bonds;
+            let want: [BondLoad; 64] = core::array::from_fn(|k| bond_load(&mut want_bonds[k], &ps, &classes));
+            let mut got = [BondLoad::EMPTY; 64];
+            let split = 1 + round % LANES; // full chunks and tails
+            bond_loads(&mut bonds[..split], &ps, &classes, &mut got[..split]);
+            for (c, o) in bonds[split..n].chunks_mut(LANES).zip(got[split..n].chunks_mut(LANES)) {
+                bond_loads(c, &ps, &classes, o);
+                if let Ok(c) = <&[Bond; LANES]>::try_from(&*c) {
+                    let (pa, pb) = (c.map(|b| &ps[b.a as usize]), c.map(|b| &ps[b.b as usize]));
+                    let mut res = [lanes::Lane::default(); LANES];
+                    let ok = lanes::elastic(core::array::from_fn(|l| &c[l]), pa.map(|p| &p.position), pa.map(|p| &p.orientation), pb.map(|p| &p.position), pb.map(|p| &p.orientation), &mut res);
+                    lanes_taken += ok.iter().zip(c).filter(|(ok, b)| **ok && b.is_intact() && b.class != 2).count();
+                }
+            }
+            for k in 0..n {
+                assert_eq!(bits(&got[k]), bits(&want[k]), "round {round} bond {k}: {:?} vs {:?}", got[k], want[k]);
+                assert_eq!((got[k].intact, got[k].breaks), (want[k].intact, want[k].breaks), "round {round} bond {k}");
+                assert_eq!(bonds[k], want_bonds[k], "round {round} bond {k}");
+            }
+        }
+        // Most lanes went through the kernel (the test is not of the fallback alone).
+        assert!(lanes_taken > 7000, "{lanes_taken}");
     }
 }
