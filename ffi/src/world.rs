@@ -51,9 +51,7 @@ pub struct MaizedemWorld {
 impl MaizedemWorld {
     pub(crate) fn build(scenario: Scenario) -> FfiResult<MaizedemWorld> {
         let checks = verify::checks(&scenario).map_err(Fail::from);
-        let mut run = Run::build_within(&scenario, memory_budget())?;
-        // A new world steps on every core (maizedem_world_set_threads changes it).
-        run.set_threads(0)?;
+        let run = Run::build_within(&scenario, memory_budget())?;
         let inputs: Vec<Named> = scenario
             .inputs()
             .iter()
@@ -375,9 +373,9 @@ pub unsafe extern "C" fn maizedem_world_dt(world: *const MaizedemWorld, out_s: *
     })
 }
 
-/// Step on `threads` threads from now on: 0 = one per core (the default of every new world),
-/// 1 = the caller's thread. Results are bit-identical for every count; give 1 when several
-/// worlds step in parallel on their own threads. Too many for the system ->
+/// Step on `threads` threads from now on: 1 = the caller's thread (the default of every new
+/// world: its step never allocates), n > 1 = a pool of n, 0 = one per core. Results are
+/// bit-identical for every count (docs/timings.md has what the second core gains). Too many for the system ->
 /// MAIZEDEM_ERROR_INVALID.
 #[no_mangle]
 pub unsafe extern "C" fn maizedem_world_set_threads(world: *mut MaizedemWorld, threads: u32) -> MaizedemStatus {

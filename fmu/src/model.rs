@@ -180,8 +180,8 @@ pub static VARIABLES: [Variable<Slot>; 90] = [
         "file stem of VTK output for ParaView (e.g. /tmp/out/sc; relative to the importer's working directory); frame k writes <vtk_path>_<k>_particles.vtk and <vtk_path>_<k>_bonds.vtk, k = 0 at fmi2ExitInitializationMode, then one every vtk_every fmi2DoSteps; the parent directory is created; an unwritable path gives fmi2Error; empty = no VTK. Writing allocates and does file I/O: for inspection runs, not real-time co-simulation", Slot::VtkPath),
     var("vtk_every", 6, T::Integer, C::Parameter, V::Fixed, EX, Start::Integer(1), None,
         "write a VTK frame every N-th fmi2DoStep (N >= 1; only with vtk_path set)", Slot::VtkEvery),
-    var("threads", 7, T::Integer, C::Parameter, V::Fixed, EX, Start::Integer(0), None,
-        "threads each fmi2DoStep steps on: 0 = one per core (default), 1 = the caller's thread; results are bit-identical for every count. Give 1 when several FMU instances run in parallel", Slot::Threads),
+    var("threads", 7, T::Integer, C::Parameter, V::Fixed, EX, Start::Integer(1), None,
+        "threads each fmi2DoStep steps on: 1 = the caller's thread (default: allocation-free, and today faster than two), n > 1 = a pool of n, 0 = one per core; results are bit-identical for every count", Slot::Threads),
     var("memory_budget_mb", 8, T::Integer, C::Parameter, V::Fixed, EX, Start::Integer(0), None,
         "megabytes (1e6 bytes) the scenario's world buffers may take, checked before anything is allocated (over it: fmi2Error naming both figures); 0 = half the machine's physical memory", Slot::MemoryBudget),
     input!("input_1", 100, 0),
@@ -604,7 +604,7 @@ impl Model for MaizeLab {
             dirty: true,
             vtk: Vtk::default(),
             vtk_path_c: CString::default(),
-            threads: 0,
+            threads: 1,
             memory_budget_mb: 0,
         }
     }

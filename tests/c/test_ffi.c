@@ -404,7 +404,7 @@ static void test_vtk(const char *dir) {
     CALL(maizedem_world_destroy(w));
 }
 
-/* Thread count: a new world steps on every core; 1, 2 and the default give bit-identical
+/* Thread count: a new world steps on one thread; 1, 2 and all cores give bit-identical
  * states after a run that breaks bonds (tensile_break). */
 static void test_threads(void) {
     const unsigned counts[3] = {1, 2, 0};
@@ -416,14 +416,12 @@ static void test_threads(void) {
         if (!CALL(maizedem_world_create("tensile_break", &w))) return;
         uint32_t threads = 0;
         CALL(maizedem_world_threads(w, &threads));
-        snprintf(what, sizeof what, "a new world steps on every core (threads = %u >= 1)", threads);
-        check(threads >= 1, what);
-        if (counts[k] != 0) {
-            CALL(maizedem_world_set_threads(w, counts[k]));
-            CALL(maizedem_world_threads(w, &threads));
-            snprintf(what, sizeof what, "set_threads(%u) -> threads = %u", counts[k], threads);
-            check(threads == counts[k], what);
-        }
+        snprintf(what, sizeof what, "a new world steps on one thread (threads = %u)", threads);
+        check(threads == 1, what);
+        CALL(maizedem_world_set_threads(w, counts[k]));
+        CALL(maizedem_world_threads(w, &threads));
+        snprintf(what, sizeof what, "set_threads(%u) -> threads = %u", counts[k], threads);
+        check(counts[k] == 0 ? threads >= 1 : threads == counts[k], what);
         double duration = 0.0;
         CALL(maizedem_world_duration(w, &duration));
         CALL(maizedem_world_advance_to(w, duration));
@@ -434,7 +432,7 @@ static void test_threads(void) {
         CALL(maizedem_world_destroy(w));
     }
     for (int k = 1; k < 3; k++) {
-        snprintf(what, sizeof what, "threads %u gives the state of one thread, bit for bit", counts[k]);
+        snprintf(what, sizeof what, "threads %u (0: one per core) gives the state of one thread, bit for bit", counts[k]);
         check(sizes[k] == sizes[0] && memcmp(states[k], states[0], sizes[0]) == 0, what);
     }
     expect(maizedem_world_set_threads(NULL, 1), MAIZEDEM_ERROR_NULL, "set_threads(NULL world)");

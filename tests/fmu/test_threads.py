@@ -1,4 +1,4 @@
-"""The `threads` parameter of MaizeLab.fmu through fmpy: 0 (default, one per core), 1 and 2
+"""The `threads` parameter of MaizeLab.fmu through fmpy: 1 (default), 2 and 0 (one per core)
 give bit-identical outputs on the first sub-steps of a stalk compression (thousands of
 spheres and bonds, so the work is split between threads), a negative count is refused, and a
 count set on a built instance takes effect without a rebuild (fmu/README.md, variable 7)."""
@@ -22,7 +22,7 @@ def run(fmu_path, dt, threads):
 
 def test_default_is_every_core_and_counts_give_the_same_bits(fmu_path, md, make, vr):
     threads = next(v for v in md.modelVariables if v.name == "threads")
-    assert (threads.causality, threads.variability, threads.start) == ("parameter", "fixed", "0")
+    assert (threads.causality, threads.variability, threads.start) == ("parameter", "fixed", "1")
     info = make()
     info.setupExperiment(startTime=0.0)
     info.setString([vr["scenario"]], [SCENARIO])
@@ -33,7 +33,7 @@ def test_default_is_every_core_and_counts_give_the_same_bits(fmu_path, md, make,
     assert particles > 1000 and bonds > 1000, "a world big enough to be split between threads"
     one = run(fmu_path, dt, 1)
     assert one["tool_force"][-1] > 0.0 and one["contact_energy"][-1] > 0.0, "the tool must load the stalk"
-    for count in (2, None):
+    for count in (2, 0, None):
         other = run(fmu_path, dt, count)
         for name in OUTPUTS:
             assert np.array_equal(other[name], one[name]), f"threads={count}: {name} differs from one thread"
