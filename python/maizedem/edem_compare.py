@@ -18,13 +18,12 @@ real test) the blade drags the clamped skin columns over the whole passage (589 
 """
 
 import argparse
-import concurrent.futures as cf
 import json
 import pathlib
 import sys
 import time
 
-from . import fmu, measured, validate
+from . import fmu, measured, sweep, validate
 
 EDEM = measured.load("edem_reference.toml")["reference"]
 
@@ -119,7 +118,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", default=str(fmu.REPO / "out" / "edem"))
     ap.add_argument("--fmu", default=None)
-    ap.add_argument("--jobs", type=int, default=1)
+    sweep.add_arguments(ap, jobs=1)
     ap.add_argument("--tb-fraction", type=float, default=0.4)
     ap.add_argument("--only", default="SC,TB,DC")
     ap.add_argument("--dc-ends", choices=DC_ENDS, default=DC_ENDS[0],
@@ -140,20 +139,18 @@ def main(argv=None):
     path = pathlib.Path(args.fmu) if args.fmu else fmu.build()
     rows, runs = [], []
     t0 = time.time()
-    with cf.ProcessPoolExecutor(max_workers=args.jobs) as pool:
-        futs = {pool.submit(validate.run_one, str(path), s, "", args.tb_fraction if e == "TB" else 1.0): (e, k, s)
-                for e, k, s in specs}
-        for fut in cf.as_completed(futs):
-            e, k, s = futs[fut]
-            r = fut.result()
-            runs.append({"spec": s, "seconds": round(r["seconds"], 1), "dt": r["dt"], "simulated_time": r["duration"]})
-            print(f"[{time.time() - t0:6.0f} s] {s}: {r['seconds']:.0f} s", flush=True)
-            for q, u, v in extract(e, r):
-                (lo, hi), src = EDEM_RANGES[(e, q)]
-                dist = 0.0 if lo <= v <= hi else (v - hi) / hi if v > hi else (v - lo) / lo
-                rows.append({"experiment": e, "quantity": q, "unit": u, "seed": k, "edem_min": lo, "edem_max": hi,
-                             "ours": v, "rel_distance_to_range": dist, "source": src})
-            write(out, rows, runs)  # after every run: a long job stopped early keeps what it has
+    tasks = {(e, k, s): (str(path), s, "", args.tb_fraction if e == "TB" else 1.0) for e, k, s in specs}
+    for (e, k, s), r, ex in sweep.run(validate.run_one, tasks, sweep.workers_of(args)):
+        if ex is not None:
+            raise SystemExit(f"{s}: {ex}")
+        runs.append({"spec": s, "seconds": round(r["seconds"], 1), "dt": r["dt"], "simulated_time": r["duration"]})
+        print(f"[{time.time() - t0:6.0f} s] {s}: {r['seconds']:.0f} s", flush=True)
+        for q, u, v in extract(e, r):
+            (lo, hi), src = EDEM_RANGES[(e, q)]
+            dist = 0.0 if lo <= v <= hi else (v - hi) / hi if v > hi else (v - lo) / lo
+            rows.append({"experiment": e, "quantity": q, "unit": u, "seed": k, "edem_min": lo, "edem_max": hi,
+                         "ours": v, "rel_distance_to_range": dist, "source": src})
+        write(out, rows, runs)  # after every run: a long job stopped early keeps what it has
     print((out / "report.md").read_text())
     return 0
 

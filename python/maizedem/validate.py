@@ -2,7 +2,7 @@
 resolution through the MaizeLab FMU (fmpy), features extracted from the simulated curves,
 compared with the thesis's measurements (data/measurements.toml).
 
-    python -m maizedem.validate [--out out/validation] [--set calibrated-coarse] [--jobs 2]
+    python -m maizedem.validate [--out out/validation] [--set calibrated-coarse] [--jobs 2 | --scheduler ADDRESS]
                                 [--resolution coarse] [--only SC,TB] [--internodes 1,4,10]
                                 [--vtk out/vtk] [--seed 0]
 
@@ -17,7 +17,6 @@ Feature extraction is post-processing of the recorded curves (preload point, val
 """
 
 import argparse
-import concurrent.futures as cf
 import json
 import math
 import pathlib
@@ -27,7 +26,7 @@ import tomllib
 
 import numpy as np
 
-from . import fmu, measured
+from . import fmu, measured, sweep
 
 # The apparatus (data/apparatus.toml, 3.5): the preload (N) from which a test's displacement
 # counts, the compression κ = s / d at which SC and LC end, TB's stroke (m) after the preload.
@@ -529,7 +528,7 @@ def main(argv=None):
     ap.add_argument("--set", default=None, help="parameter set (default: the one calibrated for the resolution, "
                     "calibrated-coarse or calibrated-thesis)")
     ap.add_argument("--resolution", default="coarse")
-    ap.add_argument("--jobs", type=int, default=2)
+    sweep.add_arguments(ap)
     ap.add_argument("--only", default="SC,LC,TB,CB,DC,ED,EC")
     ap.add_argument("--internodes", default="1,2,3,4,5,6,7,8,9,10")
     ap.add_argument("--seed", type=int, default=0, help="seed of the core packing and the drawn bond strengths in every run "
@@ -549,24 +548,23 @@ def main(argv=None):
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     path = pathlib.Path(args.fmu) if args.fmu else fmu.build()
-    print(f"FMU {path}; {len(specs)} runs on {args.jobs} workers", flush=True)
+    workers = sweep.workers_of(args)
+    print(f"FMU {path}; {len(specs)} runs on {workers.describe()}", flush=True)
     t0 = time.time()
     runs, failures = {}, []
-    with cf.ProcessPoolExecutor(max_workers=args.jobs) as pool:
-        futs = {pool.submit(run_one, str(path), spec, vtk_dir=args.vtk): (e, p, spec)
-                for e, p, spec in sorted(specs, key=lambda s: RUN_ORDER.index(s[0]))}
-        for k, fut in enumerate(cf.as_completed(futs), 1):
-            e, p, spec = futs[fut]
-            try:
-                r = fut.result()
-                key = (e, p) if e != "EC" else (e, spec)
-                runs[key] = r
-                qs = r["curves"].get("quasi_static_index")
-                qs_txt = f", max KE/W {np.nanmax(qs[len(qs) // 10:]):.2e}" if qs is not None and len(qs) > 10 else ""
-                print(f"[{k}/{len(specs)} {time.time() - t0:6.0f} s] {spec}: {r['seconds']:.1f} s{qs_txt}", flush=True)
-            except Exception as ex:  # keep going: report what failed
-                failures.append({"spec": spec, "error": str(ex)})
-                print(f"[{k}/{len(specs)}] {spec}: FAILED {ex}", flush=True)
+    # default arguments of run_one up to vtk_dir, given by position (sweep tasks are positional)
+    tasks = {(e, p, spec): (str(path), spec, "", 1.0, args.vtk)
+             for e, p, spec in sorted(specs, key=lambda s: RUN_ORDER.index(s[0]))}
+    for k, ((e, p, spec), r, ex) in enumerate(sweep.run(run_one, tasks, workers), 1):
+        if ex is not None:  # keep going: report what failed
+            failures.append({"spec": spec, "error": str(ex)})
+            print(f"[{k}/{len(specs)}] {spec}: FAILED {ex}", flush=True)
+            continue
+        key = (e, p) if e != "EC" else (e, spec)
+        runs[key] = r
+        qs = r["curves"].get("quasi_static_index")
+        qs_txt = f", max KE/W {np.nanmax(qs[len(qs) // 10:]):.2e}" if qs is not None and len(qs) > 10 else ""
+        print(f"[{k}/{len(specs)} {time.time() - t0:6.0f} s] {spec}: {r['seconds']:.1f} s{qs_txt}", flush=True)
     table = measured.metrics_table()
     metrics = []
     for key, run in runs.items():

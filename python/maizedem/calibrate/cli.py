@@ -7,7 +7,7 @@ import math
 import pathlib
 import sys
 
-from .. import fmu
+from .. import fmu, sweep
 from .config import LOSSES, OUT_TOML, SENSITIVITY_INTERNODE, SET_NAME, Config, State, groups, section
 from .fit import (best_point, broyden, candidate_points, ear_suffix, fit_ec, fit_ed, fit_internode, neighbour_starts,
                   point_score, start_at, tool_contact_at_reference)
@@ -21,7 +21,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m maizedem.calibrate", description=sys.modules[__package__].__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--fmu", default=None)
-    ap.add_argument("--jobs", type=int, default=2)
+    sweep.add_arguments(ap)
     ap.add_argument("--iterations", type=int, default=2, help="realised fit iterations after the first linearisation")
     ap.add_argument("--resolution", default="coarse")
     ap.add_argument("--cache", default=str(fmu.REPO / "out" / "calibration" / "runs.json"))
@@ -60,6 +60,7 @@ def main(argv=None):
     ap.add_argument("--ed-only", action="store_true", help="refit only the shank-ear tensile strength (ED; shank E_B of "
                     "7.2) and rewrite the shank tables of data/parameters/calibrated-coarse.toml in place")
     args = ap.parse_args(argv)
+    workers = sweep.workers_of(args)
     if args.ec_only and args.ed_only:
         raise SystemExit("--ec-only and --ed-only: one at a time (each rewrites its own tables)")
     try:
@@ -117,7 +118,7 @@ def main(argv=None):
     path = pathlib.Path(args.fmu) if args.fmu else fmu.build()
     cache = Cache(cache_path, hashlib.sha256(path.read_bytes()).hexdigest())
     if args.ec_only:
-        rewrite_ec(cfg.out_toml, fit_ec(cfg, path, args.jobs, cache), command, ear_body=cfg.ear_body)
+        rewrite_ec(cfg.out_toml, fit_ec(cfg, path, workers, cache), command, ear_body=cfg.ear_body)
         return 0
     if args.ed_only and cfg.ear_body and not start_model_switch(cfg.out_toml, "ear_body_restitution"):
         raise SystemExit(f"--ed-only --ear-body-restitution: {cfg.out_toml} does not say ear_body_restitution; "
@@ -145,14 +146,14 @@ def main(argv=None):
         return point_runs(cfg, state, p, as_factors(p, x), args.resolution)
 
     print(f"1. baseline ({'the start set ' + args.start if args.start else 'reference set'})", flush=True)
-    run_all(path, args.jobs, cache, [r for p in fitted for r in realise(p, x_start[p])])
+    run_all(path, workers, cache, [r for p in fitted for r in realise(p, x_start[p])])
     sections = {section(p) for p in fitted}
     if no_fit or args.start_sensitivities:  # no sensitivity runs: the start set's tables
         sens = {}
     else:
         print("2. sensitivities", flush=True)
         centers = {sec: as_factors(p, x_start[p]) for sec, p in SENSITIVITY_INTERNODE.items() if sec in sections}
-        run_all(path, args.jobs, cache, sensitivity_runs(cfg, state, centers, args.resolution))
+        run_all(path, workers, cache, sensitivity_runs(cfg, state, centers, args.resolution))
         sens = sensitivities(cfg, state, cache, args.resolution, centers)
     if args.start:  # the sections not refitted keep their tables
         for sec, table in start_sensitivities(args.start).items():
@@ -164,7 +165,7 @@ def main(argv=None):
         print("3. EC restitution and ED strength: carried over from the start set", flush=True)
     else:
         print("3. EC restitution", flush=True)
-        ec = fit_ec(cfg, path, args.jobs, cache)
+        ec = fit_ec(cfg, path, workers, cache)
         print("3b. ED shank-ear tensile strength", flush=True)
         ed = fit_ed(path, cache, spec_ed="ED?set=reference" + ear_suffix(cfg), extra=f"interaction.ear.steel.restitution={ec['steel']['restitution']:.9g}" if "steel" in ec else "")
 
@@ -174,7 +175,7 @@ def main(argv=None):
     if args.neighbour_starts:
         print("3c. neighbour starts", flush=True)
         tries = {p: neighbour_starts(p, x_start) for p in fitted}
-        run_all(path, args.jobs, cache, [r for p in fitted for _, x in tries[p] for r in realise(p, x)])
+        run_all(path, workers, cache, [r for p in fitted for _, x in tries[p] for r in realise(p, x)])
         for p in fitted:
             points = [history[p][0]] + [(x, measured_point(p, collect(cache, realise(p, x)))) for _, x in tries[p]]
             chosen = best_point(points)
@@ -190,13 +191,13 @@ def main(argv=None):
         # must not lose what the set had): first in each history, named start_set
         own_first = [p for p in fitted if x_start[p] != x_set[p]]
         print("3d. the start set's own points (candidates)", flush=True)
-        run_all(path, args.jobs, cache, [r for p in own_first for r in realise(p, x_set[p])])
+        run_all(path, workers, cache, [r for p in own_first for r in realise(p, x_set[p])])
         for p in own_first:
             history[p].insert(0, (x_set[p], measured_point(p, collect(cache, realise(p, x_set[p])))))
     candidates = {}  # p → names of the points after its start (the no-fit candidate step)
     if no_fit:
         print("3e. candidates at the start: " + ", ".join(f"IN-{p} " + "/".join(c[0] for c in cs) for p, cs in cands.items() if cs), flush=True)
-        run_all(path, args.jobs, cache, [r for p in fitted for _, x, v, h in cands[p]
+        run_all(path, workers, cache, [r for p in fitted for _, x, v, h in cands[p]
                                          for r in point_runs(cfg, state, p, as_factors(p, x), args.resolution, yield_strain=v, hardening=h)])
         for p in fitted:
             start_plastic = (state.yield_strain.get(p), state.skin_hardening.get(p))
@@ -221,7 +222,7 @@ def main(argv=None):
     for it in range(args.iterations + 1 if not no_fit else 0):
         print(f"4.{it} fit and realise", flush=True)
         new = {p: fit_internode(cfg, p, history[p][-1][1], history[p][-1][0], local[p]) for p in fitted}
-        run_all(path, args.jobs, cache, [r for p in fitted for r in realise(p, new[p])])
+        run_all(path, workers, cache, [r for p in fitted for r in realise(p, new[p])])
         for p in fitted:
             history[p].append((new[p], measured_point(p, collect(cache, realise(p, new[p])))))
             local[p] = broyden(cfg, local[p], p, history[p][-2], history[p][-1])

@@ -94,7 +94,7 @@ def ear_suffix(cfg):
     return "&ear_restitution=body" if cfg.ear_body else ""
 
 
-def fit_ec(cfg, fmu_path, jobs, cache):
+def fit_ec(cfg, fmu_path, workers, cache):
     """Ear–sheet restitution per sheet: least squares over real EC runs (both orientations)."""
     table = measured.metrics_table()
     out = {}
@@ -104,7 +104,7 @@ def fit_ec(cfg, fmu_path, jobs, cache):
 
         def resid(x, specs=specs, meas=meas, sheet=sheet):
             o = f"interaction.ear.{sheet}.restitution={float(x[0]):.9g}"
-            run_all(fmu_path, jobs, cache, [(s, o) for s in specs])
+            run_all(fmu_path, workers, cache, [(s, o) for s in specs])
             sims = [next(iter(values(cache, s, o).values())) for s in specs]
             return np.log(np.array(sims) / np.array(meas))
 

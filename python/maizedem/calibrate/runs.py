@@ -2,12 +2,11 @@
 (`entries`), the scenarios of a fitted point, the cache of run features (one FMU build), the
 pool that runs what is not cached, and the sensitivities from perturbed runs."""
 
-import concurrent.futures as cf
 import json
 import math
 import time
 
-from .. import measured, validate
+from .. import measured, sweep, validate
 from .config import DC_INTERNODES, EXPERIMENTS, PERTURBATION, REF, SENSITIVITY_INTERNODE, bond_ref, groups
 
 
@@ -107,19 +106,23 @@ def run_features(fmu_path, s, o):
     return {"features": feats, "seconds": r["seconds"]}
 
 
-def run_all(fmu_path, jobs, cache, todo):
-    """Run [(scenario, overrides)] not yet cached, `jobs` at a time, with progress."""
+def run_all(fmu_path, workers, cache, todo):
+    """Run [(scenario, overrides)] not yet cached on `workers` (a sweep.Workers), with
+    progress; the first failure stops the calibration (after the runs already started)."""
     todo = [(s, o) for s, o in todo if cache.get(s, o) is None]
     if not todo:
         return
     t0 = time.time()
-    with cf.ProcessPoolExecutor(max_workers=jobs) as pool:
-        futs = {pool.submit(run_features, str(fmu_path), s, o): (s, o) for s, o in todo}
-        for k, fut in enumerate(cf.as_completed(futs), 1):
-            s, o = futs[fut]
-            res = fut.result()
-            cache.put(s, o, res)
-            print(f"  [{k}/{len(todo)} {time.time() - t0:6.0f} s] {s} {'(overrides)' if o else ''}: {res['seconds']:.1f} s", flush=True)
+    first_error = None
+    for k, ((s, o), res, ex) in enumerate(sweep.run(run_features, {(s, o): (str(fmu_path), s, o) for s, o in todo}, workers), 1):
+        if ex is not None:
+            first_error = first_error or ex
+            print(f"  [{k}/{len(todo)}] {s}: FAILED {ex}", flush=True)
+            continue
+        cache.put(s, o, res)
+        print(f"  [{k}/{len(todo)} {time.time() - t0:6.0f} s] {s} {'(overrides)' if o else ''}: {res['seconds']:.1f} s", flush=True)
+    if first_error is not None:
+        raise first_error
 
 
 def experiment_of(s):
