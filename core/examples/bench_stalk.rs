@@ -31,6 +31,7 @@
 
 use std::time::Instant;
 
+use maizedem_core::detect::census::{grid_pass, GridPass};
 use maizedem_core::*;
 
 const N_PER_RING: usize = 18;
@@ -71,35 +72,6 @@ fn resident_bytes() -> (usize, usize) {
     (field("VmRSS:"), field("VmHWM:"))
 }
 
-/// One grid pass of a list rebuild over `ps`: candidates handed out, pairs within reach and
-/// µs (best of `reps`), with the multi-level grid (`levels`) or one grid sized by the largest.
-fn grid_pass(ps: &[Particle], cap: &Capacity, levels: bool, reps: usize) -> (usize, usize, usize, f64) {
-    use maizedem_core::detect::CellGrid;
-    let n = ps.len();
-    let (mut starts, mut entries, mut cells) = (vec![0u32; cap.cell_buckets() + 1], vec![0u32; n], vec![[0i32; 3]; n]);
-    let mut grid = CellGrid::new(&mut starts[..], &mut entries[..], &mut cells[..]).unwrap();
-    let r_max = ps.iter().fold(0.0f64, |m, p| m.max(p.radius));
-    let (mut best, mut out) = (f64::INFINITY, (0, 0, 0));
-    for _ in 0..reps {
-        let t0 = Instant::now();
-        let (mut seen, mut near) = (0usize, 0usize);
-        let mut visit = |i: usize, j: usize| {
-            seen += 1;
-            let reach = ps[i].radius + ps[j].radius + SKIN;
-            near += ((ps[i].position - ps[j].position).norm_squared() < reach * reach) as usize;
-        };
-        if levels {
-            grid.build_levels(ps, r_max, SKIN);
-            grid.for_each_candidate(ps, visit);
-        } else {
-            grid.build(ps, 2.0 * r_max + SKIN);
-            grid.for_each_near_pair(&mut visit);
-        }
-        best = best.min(t0.elapsed().as_secs_f64());
-        out = (seen, near, grid.levels());
-    }
-    (out.0, out.1, out.2, best * 1e6)
-}
 
 fn parse_args() -> (usize, usize) {
     let mut rings = env_usize("STALK_RINGS", 555);
@@ -256,8 +228,8 @@ fn main() {
     let nb = w.bonds().len();
     let pps = n as f64 * steps as f64 / loop_s;
     // The grid pass of a rebuild, both ways (the single grid once: at 10⁶ it takes seconds).
-    let (multi_seen, multi_near, levels, multi_us) = grid_pass(ps, &cap, true, 3);
-    let (single_seen, single_near, _, single_us) = grid_pass(ps, &cap, false, 1);
+    let GridPass { candidates: multi_seen, in_reach: multi_near, levels, best_us: multi_us } = grid_pass::<true>(ps, SKIN, 3);
+    let GridPass { candidates: single_seen, in_reach: single_near, best_us: single_us, .. } = grid_pass::<false>(ps, SKIN, 1);
     assert_eq!(multi_near, single_near, "both grids find the same pairs in reach");
     // Bytes per item: its records and scratch, plus its share of the grid's bucket table and
     // of the parallel gather (loads, adjacency rows and entries; empty without `parallel`).

@@ -36,6 +36,8 @@ pub mod material;
 pub mod math;
 pub mod state;
 pub mod storage;
+#[cfg(test)]
+mod test_rng;
 pub mod timestep;
 #[cfg(feature = "std")]
 pub mod vtk;

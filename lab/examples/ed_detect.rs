@@ -11,40 +11,8 @@
 
 use std::time::Instant;
 
-use maizedem_core::detect::CellGrid;
-use maizedem_core::{Capacity, Particle};
+use maizedem_core::detect::census::{grid_pass, GridPass};
 use maizedem_lab::{Run, RunSpec};
-
-/// Candidates the grid hands out, those within reach, levels, and µs per pass (best of
-/// `reps`), with the multi-level grid (`LEVELS`) or the single one (one symbol each, so
-/// callgrind tells them apart).
-#[inline(never)]
-fn grid_pass<const LEVELS: bool>(ps: &[Particle], skin: f64, reps: usize) -> (usize, usize, usize, f64) {
-    let cap = Capacity { particles: ps.len(), clumps: 0, bonds: 0, contacts: 0, geometry_contacts: 0, geometry_bodies: 0, shapes: 0 };
-    let (mut starts, mut entries, mut cells) = (vec![0u32; cap.cell_buckets() + 1], vec![0u32; ps.len()], vec![[0i32; 3]; ps.len()]);
-    let mut grid = CellGrid::new(&mut starts[..], &mut entries[..], &mut cells[..]).unwrap();
-    let r_max = ps.iter().fold(0.0f64, |m, p| m.max(p.radius));
-    let (mut best, mut out) = (f64::INFINITY, (0, 0, 0));
-    for _ in 0..reps {
-        let t0 = Instant::now();
-        let (mut seen, mut near) = (0usize, 0usize);
-        let mut visit = |i: usize, j: usize| {
-            seen += 1;
-            let reach = ps[i].radius + ps[j].radius + skin;
-            near += ((ps[i].position - ps[j].position).norm_squared() < reach * reach) as usize;
-        };
-        if LEVELS {
-            grid.build_levels(ps, r_max, skin);
-            grid.for_each_candidate(ps, visit);
-        } else {
-            grid.build(ps, 2.0 * r_max + skin);
-            grid.for_each_near_pair(&mut visit);
-        }
-        best = best.min(t0.elapsed().as_secs_f64());
-        out = (seen, near, grid.levels());
-    }
-    (out.0, out.1, out.2, best * 1e6)
-}
 
 fn main() {
     let mut spec = "ED?stalk=clamped".to_string();
@@ -117,8 +85,8 @@ fn main() {
     let ms = loop_s / steps as f64 * 1e3;
     println!("  {steps} steps in {loop_s:.2} s: {ms:.3} ms/step, {rebuilds} rebuilds (one per {:.1} steps)", steps as f64 / rebuilds.max(1) as f64);
     let (ps, skin) = (run.world().particles(), run.world().skin());
-    let (single_seen, single_near, _, single_us) = grid_pass::<false>(ps, skin, reps as usize);
-    let (multi_seen, multi_near, levels, multi_us) = grid_pass::<true>(ps, skin, reps as usize);
+    let GridPass { candidates: single_seen, in_reach: single_near, best_us: single_us, .. } = grid_pass::<false>(ps, skin, reps as usize);
+    let GridPass { candidates: multi_seen, in_reach: multi_near, levels, best_us: multi_us } = grid_pass::<true>(ps, skin, reps as usize);
     assert_eq!(single_near, multi_near, "both grids find the same pairs in reach");
     let per_step = rebuilds as f64 / steps as f64 * 1e-3;
     println!(

@@ -121,17 +121,7 @@ mod tests {
         (def, frame_a * local)
     }
 
-    /// A pseudo-random stream in [−1, 1) (no rand dependency in unit tests).
-    struct Lcg(u64);
-    impl Lcg {
-        fn next(&mut self) -> f64 {
-            self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (self.0 >> 11) as f64 / (1u64 << 52) as f64 - 1.0
-        }
-        fn vec(&mut self) -> Vec3 {
-            Vec3::new(self.next(), self.next(), self.next())
-        }
-    }
+    use crate::test_rng::Lcg;
 
     /// Random bonds at random poses, each end turned by up to ~0.6 rad and B moved by up to
     /// ~0.6 rest lengths:
@@ -141,11 +131,7 @@ mod tests {
         let mut rng = Lcg(7);
         let class = BondClass::elastic(1e9, 0.3);
         for case in 0..2000 {
-            let pa = rng.vec() * 0.01;
-            let rest = 1e-3 * (1.0 + rng.next().abs());
-            let pb0 = pa + rng.vec().normalize() * rest;
-            let qa0 = quat_from_rotation_vector(&(rng.vec() * 3.0));
-            let qb0 = quat_from_rotation_vector(&(rng.vec() * 3.0));
+            let (pa, pb0, qa0, qb0, rest) = rng.bond_pose();
             let (fa, fb) = initial_frames(&pa, &qa0, &pb0, &qb0);
             let mut bond = Bond::EMPTY;
             bond.frame_in_a = fa;

@@ -11,6 +11,9 @@
 
 use core::ops::DerefMut;
 
+#[cfg(feature = "std")]
+pub mod census;
+
 use crate::body::{Motion, Particle, NONE};
 use crate::bond::Bond;
 use crate::contact::{Pair, WallPair};

@@ -864,17 +864,7 @@ mod tests {
     use crate::bond::{kinematics::initial_frames, BondStiffness, PlasticParams};
     use crate::math::quat_from_rotation_vector;
 
-    /// A pseudo-random stream in [−1, 1).
-    struct Lcg(u64);
-    impl Lcg {
-        fn next(&mut self) -> f64 {
-            self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (self.0 >> 11) as f64 / (1u64 << 52) as f64 - 1.0
-        }
-        fn vec(&mut self) -> Vec3 {
-            Vec3::new(self.next(), self.next(), self.next())
-        }
-    }
+    use crate::test_rng::Lcg;
 
     fn bits(l: &BondLoad) -> [u64; 12] {
         let v = [l.force, l.torque_a, l.torque_b];
@@ -909,11 +899,7 @@ mod tests {
         for round in 0..200 {
             for k in 0..n {
                 let (a, b) = (2 * k, 2 * k + 1);
-                let pa = rng.vec() * 0.01;
-                let rest = 1e-3 * (1.0 + rng.next().abs());
-                let pb0 = pa + rng.vec().normalize() * rest;
-                let qa0 = quat_from_rotation_vector(&(rng.vec() * 3.0));
-                let qb0 = quat_from_rotation_vector(&(rng.vec() * 3.0));
+                let (pa, pb0, qa0, qb0, rest) = rng.bond_pose();
                 let (fa, fb) = initial_frames(&pa, &qa0, &pb0, &qb0);
                 let class = [0u16, 1, 1, 1, 1, 1, 2][(round + k) % 7];
                 bonds[k] = Bond {
