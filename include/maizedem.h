@@ -404,12 +404,13 @@ enum MaizedemStatus maizedem_world_time(const struct MaizedemWorld *world, doubl
 enum MaizedemStatus maizedem_world_dt(const struct MaizedemWorld *world, double *out_s);
 
 /**
- * Step on `threads` threads from now on: 0 = one per core (the default of every new world),
- * 1 = the caller's thread. Results are bit-identical for every count; give 1 when several
- * worlds step in parallel on their own threads. Too many for the system ->
+ * Step on `threads` threads from now on: 1 = the caller's thread (the default of every new
+ * world: its step never allocates), n > 1 = a pool of n, 0 = one per core. Results are
+ * bit-identical for every count (docs/timings.md has what the second core gains). Too many for the system ->
  * MAIZEDEM_ERROR_INVALID.
  */
-enum MaizedemStatus maizedem_world_set_threads(struct MaizedemWorld *world, uint32_t threads);
+enum MaizedemStatus maizedem_world_set_threads(struct MaizedemWorld *world,
+                                               uint32_t threads);
 
 /**
  * Threads a step runs on, into `*out`.
