@@ -44,7 +44,8 @@ pub mod vtk;
 pub mod world;
 
 pub use body::{Clump, ClumpMass, Motion, Particle, SphereDesc, NONE};
-pub use bond::{Bond, BondClass, BondHistory, BondStatus, FailureMode, LawKind, PlasticParams, PlasticState};
+pub use bond::strength::StrengthDistribution;
+pub use bond::{Bond, BondClass, BondHistory, BondStatus, FailureMode, LawKind, PlasticParams, PlasticState, ViscousParams};
 pub use buffers::{Capacity, MemoryReport, WorldBuffers};
 pub use contact::{ClumpRestitution, LawKind as ContactLawKind, MeshContacts};
 pub use diagnostics::Diagnostics;

@@ -10,7 +10,10 @@ fn every_listed_parameter_round_trips_by_name() {
     assert!(params.iter().any(|p| p.name == "bond_class.skin_transversal.IN-4.youngs_modulus"));
     assert!(params.iter().any(|p| p.name.starts_with("interaction.skin.IN-4.")));
     for p in &params {
-        let flag = p.name.ends_with(".plastic_axial") || p.name.ends_with(".plastic_bending");
+        let flag = p.name.ends_with(".plastic_axial")
+            || p.name.ends_with(".plastic_bending")
+            || p.name == "numerics.bonded_contacts"
+            || p.name == "numerics.weibull_strengths";
         let v = if flag {
             1.0 - p.value // a switch: toggled
         } else if p.value.is_finite() && p.value != 0.0 {

@@ -26,6 +26,12 @@ pub struct LocalDeformation {
     pub rotation_a: Vec3,
     /// Rotation of end B relative to the local frame (rad).
     pub rotation_b: Vec3,
+    /// Rate of the elongation (m/s), stretching positive. Filled only for a law that reads
+    /// rates ([`super::LawKind::reads_rates`]: the viscous law); zero otherwise.
+    pub elongation_rate: f64,
+    /// Angular velocity of end B relative to end A in the local frame (rad/s); as
+    /// `elongation_rate`, zero unless the law reads rates.
+    pub rotation_rate: Vec3,
 }
 
 /// Local deformation of `bond` and the rotation matrix of its current local frame
@@ -68,6 +74,7 @@ pub fn deformation(bond: &Bond, pa: &Vec3, qa: &Quat, pb: &Vec3, qb: &Quat) -> (
         elongation: length - bond.stiffness.length,
         rotation_a: rotation_vector_of(&inv),
         rotation_b: rotation_vector_of(&(inv * rel)),
+        ..LocalDeformation::default()
     };
     (def, rotation_matrix_of(&(frame_a.quaternion() * local)))
 }
@@ -117,6 +124,7 @@ mod tests {
             elongation: length - bond.stiffness.length,
             rotation_a: rotation_vector(&inv),
             rotation_b: rotation_vector(&(inv * rel)),
+            ..LocalDeformation::default()
         };
         (def, frame_a * local)
     }

@@ -16,11 +16,13 @@ pub mod kinematics;
 pub mod lanes;
 pub mod plasticity;
 pub mod strength;
+pub mod viscous;
 
 use crate::math::{Quat, Vec3};
 pub use breakage::{BondStresses, FailureMode};
 pub use kinematics::LocalDeformation;
 pub use plasticity::{PlasticParams, PlasticState};
+pub use viscous::ViscousParams;
 
 /// Most bond classes a world holds.
 pub const MAX_BOND_CLASSES: usize = 32;
@@ -48,6 +50,18 @@ pub enum LawKind {
     /// Elastic–plastic beam: yield in axial force and uniform bending moment with linear
     /// hardening/softening (SPEC §2.4; off unless a class asks for it).
     Plastic(PlasticParams),
+    /// Kelvin–Voigt beam: the elastic beam with a dashpot τ K in parallel ([`viscous`];
+    /// a candidate effect of the discrepancy workflow, off unless a class asks for it).
+    Viscous(ViscousParams),
+}
+
+impl LawKind {
+    /// True for a law that reads the deformation rates of [`LocalDeformation`] (the step
+    /// fills them only then).
+    #[inline]
+    pub fn reads_rates(&self) -> bool {
+        matches!(self, LawKind::Viscous(_))
+    }
 }
 
 /// Parameters shared by all bonds of one class (thesis Tables 5.4, 5.5, 7.1).
@@ -121,8 +135,10 @@ impl BondClass {
         if !(self.damping >= 0.0 && self.damping < 1.0) {
             return Err(crate::Error::InvalidParameter { name: "bond.damping", value: self.damping });
         }
-        if let LawKind::Plastic(p) = self.law {
-            p.validate(self.youngs_modulus)?;
+        match self.law {
+            LawKind::Plastic(p) => p.validate(self.youngs_modulus)?,
+            LawKind::Viscous(v) => v.validate()?,
+            LawKind::Elastic => {}
         }
         Ok(())
     }
@@ -322,6 +338,7 @@ pub fn respond(class: &BondClass, k: &BondStiffness, def: &LocalDeformation, his
     match &class.law {
         LawKind::Elastic => respond_with(&elastic::Elastic, k, def, history),
         LawKind::Plastic(p) => respond_with(p, k, def, history),
+        LawKind::Viscous(v) => respond_with(v, k, def, history),
     }
 }
 

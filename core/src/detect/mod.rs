@@ -300,6 +300,7 @@ pub fn rebuild_pairs<P, U, C>(
     r_max: f64,
     bonds: &[Bond],
     bond_order: &[u32],
+    keep_bonded: bool,
     list: &mut Pool<P>,
     fresh: &mut Pool<P>,
 ) -> Result<()>
@@ -322,11 +323,14 @@ where
         let reach = a.radius + b.radius + skin;
         if (a.position - b.position).norm_squared() < reach * reach {
             let (i, j) = (i.min(j) as u32, i.max(j) as u32);
-            // An intact bond excludes contact: leave the pair out of the list.
-            let key = crate::bond::pair_key(i, j);
-            if let Ok(k) = bond_order.binary_search_by_key(&key, |&o| bonds[o as usize].key()) {
-                if bonds[bond_order[k] as usize].is_intact() {
-                    return;
+            // An intact bond excludes contact: leave the pair out of the list (unless
+            // `keep_bonded`: contact in parallel with the bond, WorldConfig::bonded_contacts).
+            if !keep_bonded {
+                let key = crate::bond::pair_key(i, j);
+                if let Ok(k) = bond_order.binary_search_by_key(&key, |&o| bonds[o as usize].key()) {
+                    if bonds[bond_order[k] as usize].is_intact() {
+                        return;
+                    }
                 }
             }
             needed += 1;

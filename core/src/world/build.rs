@@ -197,6 +197,7 @@ impl<S: Storage> World<S> {
             let ps = self.particles.as_slice();
             let classes = &self.classes;
             let rng = &mut self.rng;
+            let dist = self.config.strength_distribution;
             let order = &self.bond_order[..start];
             let (existing, fresh) = self.bonds.raw_mut().split_at_mut(start);
             let existing = &*existing;
@@ -219,7 +220,7 @@ impl<S: Storage> World<S> {
                     return;
                 }
                 if needed < fresh.len() {
-                    fresh[needed] = make_bond(ps, i, j, c, &classes[c as usize], rng);
+                    fresh[needed] = make_bond(ps, i, j, c, &classes[c as usize], dist, rng);
                 }
                 needed += 1;
             });
@@ -260,7 +261,15 @@ impl<S: Storage> World<S> {
         let start = self.bonds.len();
         let rng_before = self.rng.clone();
         for &(a, b, c) in list {
-            let bd = make_bond(self.particles.as_slice(), a as usize, b as usize, c, &self.classes[c as usize], &mut self.rng);
+            let bd = make_bond(
+                self.particles.as_slice(),
+                a as usize,
+                b as usize,
+                c,
+                &self.classes[c as usize],
+                self.config.strength_distribution,
+                &mut self.rng,
+            );
             self.bonds.push(bd)?;
         }
         // Refuse duplicates (against existing bonds and within the list).
@@ -424,7 +433,15 @@ impl<S: Storage> World<S> {
 }
 
 /// A new bond between particles i and j at their current poses.
-fn make_bond(ps: &[Particle], i: usize, j: usize, class_id: u16, c: &BondClass, rng: &mut bond::strength::StrengthStream) -> Bond {
+fn make_bond(
+    ps: &[Particle],
+    i: usize,
+    j: usize,
+    class_id: u16,
+    c: &BondClass,
+    dist: bond::strength::StrengthDistribution,
+    rng: &mut bond::strength::StrengthStream,
+) -> Bond {
     let (a, b) = (&ps[i], &ps[j]);
     let (fa, fb) = kinematics::initial_frames(&a.position, &a.orientation, &b.position, &b.orientation);
     let length = (b.position - a.position).norm();
@@ -436,9 +453,9 @@ fn make_bond(ps: &[Particle], i: usize, j: usize, class_id: u16, c: &BondClass, 
         frame_in_b: fb,
         stiffness: BondStiffness::new(c, a.radius, b.radius, length),
         strength: [
-            rng.draw(c.tensile_strength, c.strength_cov[0]),
-            rng.draw(c.compressive_strength, c.strength_cov[1]),
-            rng.draw(c.shear_strength, c.strength_cov[2]),
+            rng.draw_from(dist, c.tensile_strength, c.strength_cov[0]),
+            rng.draw_from(dist, c.compressive_strength, c.strength_cov[1]),
+            rng.draw_from(dist, c.shear_strength, c.strength_cov[2]),
         ],
         ..Bond::EMPTY
     }

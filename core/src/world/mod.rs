@@ -67,6 +67,13 @@ pub struct WorldConfig {
     /// results are bit-identical for every count ([`crate::gather`]). Only with the feature
     /// `parallel` and the gather buffers present; otherwise the step runs on one thread.
     pub threads: usize,
+    /// Keep the contacts of particles joined by an intact bond (off by default: an intact
+    /// bond excludes contact, as in the thesis). On, a bonded pair that overlaps also
+    /// touches by the contact law, in parallel with its bond (a candidate effect of the
+    /// discrepancy workflow, docs/discrepancy.md).
+    pub bonded_contacts: bool,
+    /// Distribution of the drawn bond strengths (Gaussian by default, E.38, E.41, E.44).
+    pub strength_distribution: bond::strength::StrengthDistribution,
 }
 
 impl Default for WorldConfig {
@@ -82,6 +89,8 @@ impl Default for WorldConfig {
             mesh_contacts: MeshContacts::Merged,
             contact_law: ContactLawKind::HertzMindlin,
             threads: 1,
+            bonded_contacts: false,
+            strength_distribution: bond::strength::StrengthDistribution::Gaussian,
         }
     }
 }

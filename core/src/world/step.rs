@@ -134,6 +134,7 @@ impl<S: Storage> World<S> {
                 r_max,
                 self.bonds.as_slice(),
                 &self.bond_order[..self.bonds.len()],
+                self.config.bonded_contacts,
                 &mut self.pairs,
                 &mut self.pairs_scratch,
             )?;
@@ -529,8 +530,12 @@ pub(super) fn bond_load(b: &mut Bond, ps: &[Particle], classes: &[BondClass]) ->
         return BondLoad::EMPTY;
     }
     let (pa, pb) = (&ps[b.a as usize], &ps[b.b as usize]);
-    let (def, r) = kinematics::deformation(b, &pa.position, &pa.orientation, &pb.position, &pb.orientation);
+    let (mut def, r) = kinematics::deformation(b, &pa.position, &pa.orientation, &pb.position, &pb.orientation);
     let class = &classes[b.class as usize];
+    if class.law.reads_rates() {
+        (def.elongation_rate, def.rotation_rate) =
+            bond::viscous::rates(&r, &pa.velocity, &pa.angular_velocity, &pb.velocity, &pb.angular_velocity);
+    }
     let resp = bond::respond(class, &b.stiffness, &def, &mut b.history);
     b.load = resp.load;
     let breaks = if class.can_break() { breakage::check(&breakage::stresses(&b.stiffness, &resp.load), &b.strength) } else { None };

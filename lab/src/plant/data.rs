@@ -757,6 +757,7 @@ impl ParameterSet {
             strength_cov: raw.strength_cov,
             damping: self.global_damping,
             plastic: raw.plastic.clone(),
+            viscous_time: 0.0,
         })
     }
 

@@ -4,8 +4,8 @@
 use std::collections::BTreeMap;
 
 use maizedem_core::{
-    timestep, BondClass, Capacity, ClumpMass, ContactLawKind, Error as CoreError, GeometryBody, Interaction, LawKind, Material, Owned, PlasticParams, Shape, SphereDesc, Store,
-    Vec3, World, WorldBuffers, WorldConfig,
+    timestep, BondClass, Capacity, ClumpMass, ContactLawKind, Error as CoreError, GeometryBody, Interaction, LawKind, Material, Owned,
+    PlasticParams, Shape, SphereDesc, Store, Vec3, ViscousParams, World, WorldBuffers, WorldConfig,
 };
 
 use super::bindings::{Binding, BodyQuantity, BondQuantity, Component, InputTarget, Inputs, Outputs};
@@ -75,6 +75,7 @@ fn bond_class(c: &BondClassDef) -> BondClass {
         strength_cov: c.strength_cov,
         damping: c.damping,
         law: match &c.plastic {
+            None if c.viscous_time > 0.0 => LawKind::Viscous(ViscousParams { time_constant: c.viscous_time }),
             None => LawKind::Elastic,
             Some(p) => LawKind::Plastic(PlasticParams {
                 yield_stress: p.yield_stress,
@@ -154,6 +155,8 @@ fn build_with(s: &Scenario, cap: &Capacity) -> Result<Built> {
         mesh_contacts: n.mesh_contacts.core(),
         contact_law: ContactLawKind::HertzMindlin,
         threads: 1,
+        bonded_contacts: n.bonded_contacts,
+        strength_distribution: n.strength_distribution.core(),
     };
     let mut w = World::new(WorldBuffers::try_with_capacity(cap)?, config)?;
     let mut names = Names {

@@ -108,6 +108,38 @@ pub struct Numerics {
     /// How a sphere's contacts with a mesh's triangles count.
     #[serde(default)]
     pub mesh_contacts: MeshContactsDef,
+    /// Particles joined by an intact bond also touch by the contact law (core
+    /// `WorldConfig::bonded_contacts`; off by default, as the thesis).
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub bonded_contacts: bool,
+    /// Distribution of the drawn bond strengths (`gaussian`, the default, or `weibull`).
+    #[serde(default, skip_serializing_if = "StrengthDistributionDef::is_default")]
+    pub strength_distribution: StrengthDistributionDef,
+}
+
+/// `numerics.strength_distribution`.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum StrengthDistributionDef {
+    /// S (ζ N + 1), N standard normal (E.38, E.41, E.44), default.
+    #[default]
+    Gaussian,
+    /// Weibull of the same mean and coefficient of variation (core `StrengthDistribution`).
+    Weibull,
+}
+
+impl StrengthDistributionDef {
+    /// The engine's distribution.
+    pub fn core(self) -> maizedem_core::StrengthDistribution {
+        match self {
+            StrengthDistributionDef::Gaussian => maizedem_core::StrengthDistribution::Gaussian,
+            StrengthDistributionDef::Weibull => maizedem_core::StrengthDistribution::Weibull,
+        }
+    }
+
+    fn is_default(&self) -> bool {
+        *self == StrengthDistributionDef::Gaussian
+    }
 }
 
 /// `numerics.integrator`.
@@ -192,6 +224,8 @@ impl Default for Numerics {
             seed: 0,
             clump_restitution: ClumpRestitutionDef::default(),
             mesh_contacts: MeshContactsDef::default(),
+            bonded_contacts: false,
+            strength_distribution: StrengthDistributionDef::default(),
         }
     }
 }
@@ -307,6 +341,18 @@ pub struct BondClassDef {
     /// Elastic–plastic law (absent = elastic).
     #[serde(default)]
     pub plastic: Option<PlasticDef>,
+    /// Retardation time τ (s) of the Kelvin–Voigt law (core `bond::viscous`: a dashpot
+    /// τ K in parallel with the beam); 0 (default) = no dashpot. Not with `plastic`.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub viscous_time: f64,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
+}
+
+fn is_false(v: &bool) -> bool {
+    !*v
 }
 
 /// `[bond_class.plastic]`.
@@ -621,6 +667,7 @@ pub struct OutputDef {
     pub block_mean_of: Option<String>,
     /// Window of `block_mean_of` (s).
     #[serde(default)]
+
     pub window: Option<f64>,
     /// Particle/geometry/clump: position, displacement, velocity, angular_velocity,
     /// rotation, force, torque, work, angular_momentum; bond: axial_force, shear_force,
@@ -667,4 +714,3 @@ pub struct CheckDef {
     #[serde(default)]
     pub description: String,
 }
-

@@ -1,7 +1,7 @@
 //! Named parameters of a scenario file (`bond_class.beam.youngs_modulus`, ...): one key type
 //! that lists them, reads them and overrides them, so the list and the setter cannot drift.
 
-use super::file::{BondClassDef, PlasticDef, ScenarioFile, Strength};
+use super::file::{BondClassDef, PlasticDef, ScenarioFile, Strength, StrengthDistributionDef};
 use crate::error::{LabError, Result};
 
 /// A field of `[[material]]`.
@@ -36,6 +36,7 @@ pub enum BondField {
     HardeningModulus,
     PlasticAxial,
     PlasticBending,
+    ViscousTime,
 }
 
 /// One overridable parameter.
@@ -59,6 +60,10 @@ pub enum ParameterKey {
     BondClass(String, BondField),
     /// `load.<name>.force_{x,y,z}` (false) or `torque_{x,y,z}` (true).
     Load(String, bool, usize),
+    /// `numerics.bonded_contacts` (0 or 1): contacts in parallel with intact bonds.
+    BondedContacts,
+    /// `numerics.weibull_strengths` (0 or 1): Weibull instead of Gaussian bond strengths.
+    WeibullStrengths,
 }
 
 const AXES: [&str; 3] = ["x", "y", "z"];
@@ -76,8 +81,9 @@ const INTERACTION_FIELDS: &[(InteractionField, &str, &str, &str)] = &[
     (InteractionField::ModulusScale, "modulus_scale", "1", "factor on the contact moduli E*, G*"),
 ];
 
-/// The bond fields; those after the first `ELASTIC_BOND_FIELDS` are listed only for a class
-/// with a plastic law (and setting one gives an elastic class that law).
+/// The bond fields: the first `ELASTIC_BOND_FIELDS` of every class; then those of the plastic
+/// law (`PLASTIC_BOND_FIELDS`), listed only for a class with one (setting one gives an elastic
+/// class that law); then `viscous_time`, listed only for a class with a nonzero one.
 const BOND_FIELDS: &[(BondField, &str, &str, &str)] = &[
     (BondField::YoungsModulus, "youngs_modulus", "Pa", "bond Young's modulus E_B"),
     (BondField::PoissonRatio, "poisson_ratio", "1", "bond Poisson's ratio"),
@@ -91,7 +97,10 @@ const BOND_FIELDS: &[(BondField, &str, &str, &str)] = &[
     (BondField::HardeningModulus, "hardening_modulus", "Pa", "plastic hardening modulus"),
     (BondField::PlasticAxial, "plastic_axial", "1", "axial force flows plastically (1) or not (0)"),
     (BondField::PlasticBending, "plastic_bending", "1", "bending moment flows plastically (1) or not (0)"),
+    (BondField::ViscousTime, "viscous_time", "s", "retardation time of the Kelvin–Voigt law (0 = elastic)"),
 ];
+/// The fields of the plastic law: listed for a class that has it.
+const PLASTIC_BOND_FIELDS: std::ops::Range<usize> = 8..12;
 const ELASTIC_BOND_FIELDS: usize = 8;
 
 fn row<F: Copy + PartialEq>(table: &[(F, &'static str, &'static str, &'static str)], f: F) -> (&'static str, &'static str, &'static str) {
@@ -117,6 +126,7 @@ impl ParameterKey {
     pub fn all(file: &ScenarioFile) -> Vec<ParameterKey> {
         let mut out = vec![ParameterKey::Duration, ParameterKey::Dt, ParameterKey::DtSafety, ParameterKey::DensityScale];
         out.extend((0..3).map(ParameterKey::Gravity));
+        out.extend([ParameterKey::BondedContacts, ParameterKey::WeibullStrengths]);
         for m in &file.materials {
             out.extend(MATERIAL_FIELDS.iter().map(|r| ParameterKey::Material(m.name.clone(), r.0)));
         }
@@ -124,8 +134,14 @@ impl ParameterKey {
             out.extend(INTERACTION_FIELDS.iter().map(|r| ParameterKey::Interaction(i.materials.clone(), r.0)));
         }
         for c in &file.bond_classes {
-            let n = if c.plastic.is_some() { BOND_FIELDS.len() } else { ELASTIC_BOND_FIELDS };
-            out.extend(BOND_FIELDS[..n].iter().map(|r| ParameterKey::BondClass(c.name.clone(), r.0)));
+            let key = |r: &(BondField, &str, &str, &str)| ParameterKey::BondClass(c.name.clone(), r.0);
+            out.extend(BOND_FIELDS[..ELASTIC_BOND_FIELDS].iter().map(key));
+            if c.plastic.is_some() {
+                out.extend(BOND_FIELDS[PLASTIC_BOND_FIELDS].iter().map(key));
+            }
+            if c.viscous_time != 0.0 {
+                out.extend(BOND_FIELDS[PLASTIC_BOND_FIELDS.end..].iter().map(key));
+            }
         }
         for l in &file.loads {
             for k in 0..3 {
@@ -152,6 +168,8 @@ impl ParameterKey {
             ("numerics", "dt") if middle.is_empty() => ParameterKey::Dt,
             ("numerics", "dt_safety") if middle.is_empty() => ParameterKey::DtSafety,
             ("numerics", "density_scale") if middle.is_empty() => ParameterKey::DensityScale,
+            ("numerics", "bonded_contacts") if middle.is_empty() => ParameterKey::BondedContacts,
+            ("numerics", "weibull_strengths") if middle.is_empty() => ParameterKey::WeibullStrengths,
             ("numerics", g) if middle.is_empty() && g.starts_with("gravity_") => ParameterKey::Gravity(axis(&g[8..])?),
             ("material", f) if !middle.is_empty() => ParameterKey::Material(middle, by_word(MATERIAL_FIELDS, f).ok_or_else(unknown)?),
             ("interaction", f) => {
@@ -187,6 +205,8 @@ impl ParameterKey {
             ParameterKey::Interaction([a, b], f) => format!("interaction.{a}.{b}.{}", row(INTERACTION_FIELDS, *f).0),
             ParameterKey::BondClass(c, f) => format!("bond_class.{c}.{}", row(BOND_FIELDS, *f).0),
             ParameterKey::Load(l, torque, k) => format!("load.{l}.{}_{}", if *torque { "torque" } else { "force" }, AXES[*k]),
+            ParameterKey::BondedContacts => "numerics.bonded_contacts".into(),
+            ParameterKey::WeibullStrengths => "numerics.weibull_strengths".into(),
         }
     }
 
@@ -203,6 +223,8 @@ impl ParameterKey {
             ParameterKey::BondClass(_, f) => unit_desc(row(BOND_FIELDS, *f)),
             ParameterKey::Load(_, false, _) => ("N", "external force"),
             ParameterKey::Load(_, true, _) => ("N.m", "external torque"),
+            ParameterKey::BondedContacts => ("1", "contacts in parallel with intact bonds (1) or not (0)"),
+            ParameterKey::WeibullStrengths => ("1", "Weibull (1) or Gaussian (0) bond strengths"),
         }
     }
 
@@ -247,8 +269,11 @@ impl ParameterKey {
                     BondField::HardeningModulus => pl?.hardening_modulus,
                     BondField::PlasticAxial => f64::from(u8::from(pl?.axial)),
                     BondField::PlasticBending => f64::from(u8::from(pl?.bending)),
+                    BondField::ViscousTime => c.viscous_time,
                 }
             }
+            ParameterKey::BondedContacts => f64::from(u8::from(file.numerics.bonded_contacts)),
+            ParameterKey::WeibullStrengths => f64::from(u8::from(file.numerics.strength_distribution == StrengthDistributionDef::Weibull)),
             ParameterKey::Load(name, torque, k) => {
                 let l = file.loads.iter().find(|l| &l.name == name)?;
                 if *torque {
@@ -315,7 +340,14 @@ impl ParameterKey {
                         let v = flag()?;
                         plastic(c).bending = v
                     }
+                    BondField::ViscousTime => c.viscous_time = value,
+
                 }
+            }
+            ParameterKey::BondedContacts => file.numerics.bonded_contacts = switch(self, value)?,
+            ParameterKey::WeibullStrengths => {
+                file.numerics.strength_distribution =
+                    if switch(self, value)? { StrengthDistributionDef::Weibull } else { StrengthDistributionDef::Gaussian }
             }
             ParameterKey::Load(name, torque, k) => {
                 let l = file.loads.iter_mut().find(|l| &l.name == name).ok_or_else(unknown)?;
@@ -327,6 +359,15 @@ impl ParameterKey {
             }
         }
         Ok(())
+    }
+}
+
+/// A model switch's value: 1 (on) or 0 (off).
+fn switch(key: &ParameterKey, value: f64) -> Result<bool> {
+    match value {
+        v if v == 0.0 => Ok(false),
+        v if v == 1.0 => Ok(true),
+        _ => Err(LabError::Invalid(format!("parameter {} = {value}: 1 (on) or 0 (off)", key.name()))),
     }
 }
 

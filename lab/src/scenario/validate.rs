@@ -39,6 +39,14 @@ impl Scenario {
                 Err(LabError::Invalid(format!("unknown bond class '{n}'")))
             }
         };
+        for c in &f.bond_classes {
+            if c.viscous_time != 0.0 && c.plastic.is_some() {
+                return bad(format!("bond class '{}': viscous_time and plastic together: one law per class", c.name));
+            }
+            if !(c.viscous_time >= 0.0 && c.viscous_time.is_finite()) {
+                return bad(format!("bond class '{}': viscous_time = {}: it must be finite and ≥ 0", c.name, c.viscous_time));
+            }
+        }
         for i in &f.interactions {
             mat(&i.materials[0])?;
             mat(&i.materials[1])?;
