@@ -51,6 +51,7 @@ def add_commands(sub):
         ap.add_argument("--draw-seed", type=int, default=1, help="seed of the draws (hidden effect sizes, noise, seeds)")
         ap.add_argument("--model-noise", type=float, default=0.05)
         ap.add_argument("--fmu", default=None)
+        ap.add_argument("--export", default=None, help="blind-score: also copy cases + signature runs into this directory")
         sweep.add_arguments(ap)
 
 
@@ -202,11 +203,41 @@ def score_dir(reg, d, plan_, cache, model_noise=0.05, quiet=False):
     return summary
 
 
+def export(args):
+    """Copy a scored blind directory's cases (dataset + sealed answer) and the workflow's
+    signature runs (features only, the plan's keys) into --export DIR, with meta.json: what
+    the reduced blind pytest reads (tests/python/test_discrepancy_blind.py)."""
+    import shutil
+
+    reg = regmod.load(args.registry)
+    tmpl = dsmod.load(args.data)
+    base_off = tuple(x for x in args.base_off.split(",") if x)
+    src, dst = pathlib.Path(args.dir), pathlib.Path(args.export)
+    dst.mkdir(parents=True, exist_ok=True)
+    for cd in sorted(p for p in src.iterdir() if p.name.startswith("case-")):
+        (dst / cd.name).mkdir(exist_ok=True)
+        for f in ("dataset.toml", "answer.json"):
+            shutil.copy(cd / f, dst / cd.name / f)
+    saved = json.loads(pathlib.Path(args.signatures).read_text())
+    plan_ = sg.plan(tmpl, reg, args.set, args.resolution, base_off, args.seed)
+    keep = {regmod.key_of(*v): {k: x for k, x in saved["runs"][regmod.key_of(*v)].items() if k != "curve"} for v in plan_.values()}
+    (dst / "signature-runs.json").write_text(json.dumps({"fmu_sha256": saved["fmu_sha256"], "runs": keep}, indent=0))
+    bank = json.loads((src / "bank.json").read_text())
+    (dst / "meta.json").write_text(json.dumps({
+        "template": str(pathlib.Path(args.data).resolve().relative_to(fmu.REPO)), "set": args.set, "resolution": args.resolution,
+        "seed": args.seed, "base_off": list(base_off), "model_noise": args.model_noise, "draw_seed": args.draw_seed,
+        "fmu_sha256": saved["fmu_sha256"], "bank_runs": len(bank["runs"]),
+        "made_by": "python -m maizedem.discrepancy blind-generate ... then blind-score ... --export (docs/discrepancy.md)"}, indent=1))
+    print(f"exported {src} to {dst}", flush=True)
+
+
 def main(args):
     if args.cmd == "blind-generate":
         generate(args)
     elif args.cmd == "blind-score":
         score(args)
+        if args.export:
+            export(args)
     else:
         generate(args)
         score(args)

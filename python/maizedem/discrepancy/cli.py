@@ -10,6 +10,7 @@ Results in out/discrepancy/ (report.md, report.json, gap.*, plots, runs.json cac
 
 import argparse
 import json
+import math
 import pathlib
 import sys
 import time
@@ -35,6 +36,7 @@ def common(ap):
     ap.add_argument("--fmu", default=None, help="MaizeLab.fmu (default: build it)")
     ap.add_argument("--model-noise", type=float, default=0.05,
                     help="assumed seed scatter of the model, as a fraction of its value (default 0.05)")
+    ap.add_argument("--no-rerun", action="store_true", help="run: skip the real reruns of the fitted models (step 5)")
     sweep.add_arguments(ap)
 
 
@@ -111,7 +113,7 @@ def report_name(ctx, sig, rows_base):
     fit_gaps = {"base": nm.gap(fitted, [sig[e.id]["y0"][i] for e, i, _ in fitted])}
     for c in ("none", res["named"]):
         fit_gaps[c] = nm.gap(fitted, nm.predict(ctx.reg, sig, fits[c], fitted))
-    report = {"provenance": ctx.provenance(), "named": res["named"], "threshold_delta_bic": res["threshold"],
+    report = {"provenance": ctx.provenance(), "named": res["named"], "control": ctrl["candidate"] if ctrl else None, "threshold_delta_bic": res["threshold"],
               "delta_bic_none_minus_best": res["delta_bic_none_minus_best"], "n_fitted_features": res["n"],
               "n_held_out_features": len(ho), "model_noise": res["model_noise"], "left_out": res["left_out"],
               "fits": res["fits"], "held_out_gap_rms_z": gaps, "fitted_gap_rms_z": fit_gaps,
@@ -144,6 +146,94 @@ def report_name(ctx, sig, rows_base):
     return report
 
 
+def point_of(ctx, fitres):
+    """The model point of a fit: its effect, parameters and base factors, at the workflow's seed."""
+    c = fitres["candidate"]
+    facs = tuple((f.name, fitres["params"][f.name]) for f in ctx.reg.base_factors)
+    prm = tuple((p.name, fitres["params"][f"{c}.{p.name}"]) for p in ctx.reg.effect(c).parameters)
+    return regmod.Point(effect=c, params=prm, factors=facs, seed=ctx.args.seed)
+
+
+def do_rerun(ctx, report):
+    """Step 5: run the named model (and the control, and none refitted) for real on every
+    experiment; the real held-out gap before and after, per feature and per experiment."""
+    fits = {r["candidate"]: r for r in report["fits"]}
+    models = {"none (base factors refitted)": fits["none"]}
+    if report["named"] != "none":
+        models[f"named: {report['named']}"] = fits[report["named"]]
+    ctrl = report.get("control")
+    if ctrl:
+        models[f"control: {ctrl}"] = fits[ctrl]
+    todo, keys = [], {}
+    for label, fr in models.items():
+        pt = point_of(ctx, fr)
+        for e in ctx.ds.experiments:
+            so = regmod.realise(ctx.reg, pt, e, ctx.args.set, ctx.args.resolution, ctx.base_off)
+            keys[(label, e.id)] = so
+            todo.append(so)
+    fails = rmod.run_all(ctx.fmu, ctx.cache, todo, ctx.workers, "rerun (fitted models, real runs)")
+    base = loc.table(ctx.ds, ctx.base_values())
+    out = {"base (set as is, no refit)": base}
+    for label in models:
+        vals = {}
+        for e in ctx.ds.experiments:
+            r = ctx.cache.get(regmod.key_of(*keys[(label, e.id)]))
+            vals[e.id] = rmod.feature_vector(r, e) if r else [None] * len(e.features)
+        out[label] = loc.table(ctx.ds, vals)
+
+    def rms(rows, role, exp=None):
+        z = [r["z"] for r in rows if r["role"] == role and r["z"] is not None and (exp is None or r["experiment"] == exp)]
+        return math.sqrt(sum(x * x for x in z) / len(z)) if z else float("nan")
+
+    summary = {label: {"held_out": rms(rows, "held_out"), "fitted": rms(rows, "fitted"),
+                       "per_experiment": {e.id: rms(rows, e.role, e.id) for e in ctx.ds.experiments}} for label, rows in out.items()}
+    per_feature = [{"experiment": r0["experiment"], "role": r0["role"], "feature": r0["feature"], "measured": r0["measured"],
+                    **{label: out[label][k]["z"] for label in out}} for k, r0 in enumerate(base)]
+    return {"models": {k: {"candidate": v["candidate"], "params": v["params"]} for k, v in models.items()}, "gap_rms_z": summary,
+            "per_feature_z": per_feature, "failures": fails}
+
+
+def rerun_markdown(rr):
+    labels = list(rr["gap_rms_z"])
+    lines = ["", "## Real reruns of the fitted models (step 5)", "",
+             "Every experiment rerun for real at the fitted point (the workflow's seed); RMS z.", "",
+             "| model | held out | fitted |", "|---|---|---|"]
+    lines += [f"| {k} | {v['held_out']:.2f} | {v['fitted']:.2f} |" for k, v in rr["gap_rms_z"].items()]
+    lines += ["", "Per experiment (RMS z):", "", "| experiment | " + " | ".join(labels) + " |", "|---|" + "---|" * len(labels)]
+    exps = list(rr["gap_rms_z"][labels[0]]["per_experiment"])
+    lines += [f"| {e} | " + " | ".join(f"{rr['gap_rms_z'][k]['per_experiment'][e]:.2f}" for k in labels) + " |" for e in exps]
+    lines += ["", "Per feature (z):", "", "| experiment | role | feature | " + " | ".join(labels) + " |",
+              "|---|---|---|" + "---|" * len(labels)]
+    for r in rr["per_feature_z"]:
+        lines.append(f"| {r['experiment']} | {r['role'].replace('_', ' ')} | {r['feature']} | "
+                     + " | ".join(f"{r[k]:+.2f}" if r[k] is not None else "-" for k in labels) + " |")
+    return lines
+
+
+def plot_gaps(ctx, rr):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    labels = list(rr["gap_rms_z"])
+    exps = [e.id for e in ctx.ds.experiments]
+    fig, ax = plt.subplots(figsize=(max(6, 1.1 * len(exps)), 3.8))
+    w = 0.8 / len(labels)
+    for k, lab in enumerate(labels):
+        v = [rr["gap_rms_z"][lab]["per_experiment"][e] for e in exps]
+        ax.bar(np.arange(len(exps)) + k * w, v, w, label=lab)
+    ax.set_xticks(np.arange(len(exps)) + 0.4 - w / 2, [e + ("\n(held out)" if ctx.ds.experiments[i].role == "held_out" else "")
+                                                      for i, e in enumerate(exps)], fontsize=7)
+    ax.set_ylabel("RMS z (specimen sd)")
+    ax.set_title("Gap per experiment, real runs: before and after", fontsize=10)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(ctx.out / "gap_before_after.png", dpi=120)
+    plt.close(fig)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m maizedem.discrepancy", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -167,5 +257,13 @@ def main(argv=None):
     else:
         rows = loc.table(ctx.ds, ctx.base_values())
         sig = sg.build(ctx.ds, ctx.reg, ctx.plan, ctx.cache)
-    report_name(ctx, sig, rows)
+    report = report_name(ctx, sig, rows)
+    if args.cmd == "run" and not args.no_rerun:
+        rr = do_rerun(ctx, report)
+        report["rerun"] = rr
+        (ctx.out / "report.json").write_text(json.dumps(report, indent=1))
+        with open(ctx.out / "report.md", "a") as fh:
+            fh.write("\n".join(rerun_markdown(rr)) + "\n\n![gap before and after](gap_before_after.png)\n")
+        plot_gaps(ctx, rr)
+        print("rerun, real held-out gap RMS z: " + "; ".join(f"{k} {v['held_out']:.2f}" for k, v in rr["gap_rms_z"].items()), flush=True)
     return 0
