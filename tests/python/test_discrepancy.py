@@ -207,3 +207,37 @@ def test_bic_ranking_names_the_known_effect_on_linear_data(tmp_path, truth, thet
         assert name.gap(ho, name.predict(reg, sig, fit, ho)) < name.gap(ho, name.predict(reg, sig, none, ho))
     else:
         assert res["delta_bic_none_minus_best"] < name.THRESHOLD
+
+
+def test_blind_draws_cover_every_effect_with_seeds_the_workflow_never_fits(tmp_path):
+    from maizedem.discrepancy import blind
+    reg = registry.load()
+    cases = blind.draw_cases(reg, 2 * len(reg.effects), [2, 3], draw_seed=5)
+    assert [c["hidden"] for c in cases[:len(reg.effects)]] == [e.name for e in reg.effects]
+    assert cases == blind.draw_cases(reg, 2 * len(reg.effects), [2, 3], draw_seed=5)  # reproducible
+    seeds = [s for c in cases for s in c["seeds"]]
+    assert len(set(seeds)) == len(seeds) and min(seeds) >= blind.BLIND_SEED0
+    for c in cases:
+        eff = reg.effect(c["hidden"])
+        for p in eff.parameters:
+            lo, hi = p.theta_bounds
+            assert lo <= p.to_theta(c["params"][p.name]) <= hi
+    # a case dataset from a fake bank: means of the specimens, curves written and read back
+    tmpl = dataset.Dataset("t", "", "", [dataset.Experiment("TB-IN4", "TB?internode=4", "fitted",
+                                                            [dataset.Feature("F_max", "N", "peak", 1.0, 1.0, 1)])])
+    case = dict(cases[1], noise=0.01, seeds=[1001, 1002])
+    s, f = peak_curve()
+    bank, runs_ = {}, {}
+    for k, seed in enumerate(case["seeds"]):
+        key = ("TB?internode=4&seed=%d" % seed, ())
+        runs_[("TB-IN4", seed)] = key
+        bank[registry.key_of(*key)] = {"features": {"F_max": 240.0 + 20 * k}, "curve": [list(s), list(f)]}
+
+    class Bank(dict):
+        pass
+
+    ds = blind.case_dataset(tmpl, case, Bank(bank), runs_, tmp_path)
+    fs = {x.name: x for x in ds.experiments[0].features}
+    assert fs["F_max"].mean == pytest.approx(250.0, rel=0.02) and fs["F_max"].n == 2
+    assert fs["curve.peak_force"].mean == pytest.approx(250.0, rel=0.03)
+    assert len(list((tmp_path / "curves").glob("*.csv"))) == 2

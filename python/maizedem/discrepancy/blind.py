@@ -5,11 +5,12 @@
 of each prior), base-factor shifts (each k log-uniform in [0.85, 1.18]: the data are never
 exactly the base), a noise level (1, 3 or 10 %), a number of specimens and, for each
 specimen, a seed of its own (BLIND_SEED0 + ...: never a seed the workflow fits, which runs
-at --seed, 0 by default). Every specimen is a real run (the bank: runs.json of the blind
-directory, reused by later generations); its features get multiplicative noise
-v (1 + level N(0, 1)) (the level is a share of each feature's own value: of the peak for
-a peak force). It writes case-K/dataset.toml (features: the specimens' mean, sd and n,
-the template's roles) and, apart, case-K/answer.json (sealed: the hidden model).
+at --seed, 0 by default). Every specimen is a real run (the bank: bank.json of the blind
+directory, reused by later generations). Its template features get multiplicative noise
+v (1 + level N(0, 1)); its force–displacement curve (SC, LC, TB, CB) is written as a CSV
+with additive noise of level × its peak force per sample, from which the reader derives the
+phase features. It writes case-K/dataset.toml (the template's roles), case-K/curves/ and,
+apart, case-K/answer.json (sealed: the hidden model).
 
 `blind-score` names every case from its dataset alone (name.rank on the workflow's cached
 signatures of the template's experiments) and reads the answers only then: confusion
@@ -84,7 +85,11 @@ def case_runs(reg, tmpl, case, set_name, resolution, base_off):
     return out
 
 
-def case_dataset(tmpl, case, bank, runs_):
+def case_dataset(tmpl, case, bank, runs_, case_dir):
+    """The case's dataset: the template's features of each experiment (the specimens' mean,
+    sd and n; each specimen's value times (1 + noise N(0, 1))), and for experiments with a
+    tool curve one CSV per specimen, the run's curve inside its feature window with additive
+    noise of noise × its peak force per sample (the reader derives the phase features)."""
     rng = np.random.default_rng(case["noise_seed"])
     exps = []
     for e in tmpl.experiments:
@@ -103,8 +108,23 @@ def case_dataset(tmpl, case, bank, runs_):
             sd = float(np.std(vals, ddof=1)) if len(vals) > 1 else abs(m) * case["noise"]
             feats.append(dsmod.Feature(f.name, f.unit, f.phase, m, max(sd, 1e-9 * max(abs(m), 1e-300)), len(vals),
                                        f"blind case {case['case']}", "sd of the specimens"))
+        curves = []
+        for s in case["seeds"]:
+            r = bank.get(regmod.key_of(*runs_[(e.id, s)]))
+            if not r or not r.get("curve"):
+                curves = []
+                break
+            x, y = (np.asarray(v, float) for v in r["curve"])
+            y = y + case["noise"] * float(np.max(y)) * rng.standard_normal(len(y))
+            path = case_dir / "curves" / f"{e.id}-seed{s}.csv"
+            dsmod.write_curve(path, x, y)
+            curves.append(str(path))
+        if curves:
+            derived = dsmod.curve_features([dsmod.read_curve(c) for c in curves])
+            have = {f.name for f in feats}
+            feats += [f for n, f in derived.items() if n not in have]
         if feats:
-            exps.append(dsmod.Experiment(e.id, e.scenario, e.role, feats))
+            exps.append(dsmod.Experiment(e.id, e.scenario, e.role, feats, curves))
     return dsmod.Dataset(f"blind-{case['case']}", "blind test case (answer sealed apart)", "blind.py", exps)
 
 
@@ -122,8 +142,8 @@ def generate(args):
         todo.update({regmod.key_of(*v): v for v in case_runs(reg, tmpl, c, args.set, args.resolution, base_off).values()})
     fails = rmod.run_all(path, bank, list(todo.values()), sweep.workers_of(args), "blind bank")
     for c in cases:
-        ds = case_dataset(tmpl, c, bank, case_runs(reg, tmpl, c, args.set, args.resolution, base_off))
         cd = d / f"case-{c['case']:03d}"
+        ds = case_dataset(tmpl, c, bank, case_runs(reg, tmpl, c, args.set, args.resolution, base_off), cd)
         dsmod.save(ds, cd / "dataset.toml")
         (cd / "answer.json").write_text(json.dumps(c, indent=1))
     print(f"blind-generate: {len(cases)} cases in {d} ({len(fails)} failed runs)", flush=True)
@@ -218,6 +238,8 @@ def export(args):
         (dst / cd.name).mkdir(exist_ok=True)
         for f in ("dataset.toml", "answer.json"):
             shutil.copy(cd / f, dst / cd.name / f)
+        if (cd / "curves").exists():
+            shutil.copytree(cd / "curves", dst / cd.name / "curves", dirs_exist_ok=True)
     saved = json.loads(pathlib.Path(args.signatures).read_text())
     plan_ = sg.plan(tmpl, reg, args.set, args.resolution, base_off, args.seed)
     keep = {regmod.key_of(*v): {k: x for k, x in saved["runs"][regmod.key_of(*v)].items() if k != "curve"} for v in plan_.values()}
