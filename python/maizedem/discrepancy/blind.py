@@ -137,13 +137,12 @@ def generate(args):
     cases = draw_cases(reg, args.cases, [int(x) for x in args.specimens.split(",")], args.draw_seed)
     path = pathlib.Path(args.fmu) if args.fmu else fmu.build()
     bank = rmod.Cache(d / "bank.json", rmod.fmu_tag(path))
-    todo = {}
-    for c in cases:
-        todo.update({regmod.key_of(*v): v for v in case_runs(reg, tmpl, c, args.set, args.resolution, base_off).values()})
-    fails = rmod.run_all(path, bank, list(todo.values()), sweep.workers_of(args), "blind bank")
-    for c in cases:
+    fails = []
+    for c in cases:  # case by case: a case's files are written as soon as its runs are done
+        runs_ = case_runs(reg, tmpl, c, args.set, args.resolution, base_off)
+        fails += rmod.run_all(path, bank, list(runs_.values()), sweep.workers_of(args), f"blind bank, case {c['case']}")
         cd = d / f"case-{c['case']:03d}"
-        ds = case_dataset(tmpl, c, bank, case_runs(reg, tmpl, c, args.set, args.resolution, base_off), cd)
+        ds = case_dataset(tmpl, c, bank, runs_, cd)
         dsmod.save(ds, cd / "dataset.toml")
         (cd / "answer.json").write_text(json.dumps(c, indent=1))
     print(f"blind-generate: {len(cases)} cases in {d} ({len(fails)} failed runs)", flush=True)

@@ -158,7 +158,8 @@ def do_rerun(ctx, report):
     """Step 5: run the named model (and the control, and none refitted) for real on every
     experiment; the real held-out gap before and after, per feature and per experiment."""
     fits = {r["candidate"]: r for r in report["fits"]}
-    models = {"none (base factors refitted)": fits["none"]}
+    # the base as run is "before"; none refitted is left out for cost (its surrogate gap is in the report)
+    models = {} if report["named"] != "none" else {"none (base factors refitted)": fits["none"]}
     if report["named"] != "none":
         models[f"named: {report['named']}"] = fits[report["named"]]
     ctrl = report.get("control")
