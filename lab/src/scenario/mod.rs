@@ -193,7 +193,9 @@ impl Scenario {
 }
 
 impl ScenarioFile {
-    /// The file as TOML text (every field written, defaults included).
+    /// The file as TOML text (every field written, defaults included; the model switches of
+    /// the discrepancy workflow, `viscous_time`, `bonded_contacts`, `strength_distribution`,
+    /// only when on, so a file without them reads as before).
     pub fn to_toml(&self) -> Result<String> {
         toml::to_string(self).map_err(|e| LabError::Parse(format!("scenario '{}' as TOML: {e}", self.scenario.name)))
     }
