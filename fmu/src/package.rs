@@ -1,37 +1,17 @@
-//! Packaging: modelDescription.xml, documentation/index.html and the binary zipped into
-//! `MaizeLab.fmu`.
+//! Packaging of `MaizeLab.fmu`: its rules and built-in scenarios for documentation/index.html;
+//! the archive itself is written by the shared [`maizedem_fmi2::package`].
 
 use std::fmt::Write as _;
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use maizedem_lab::catalogue;
 
-use crate::fmi2::log::CATEGORIES;
-use crate::fmi2::spec::Model;
-use crate::fmi2::xml::{self, escape};
+use crate::fmi2::package;
+use crate::fmi2::xml::escape;
 use crate::model::{MaizeLab, DEFAULT_MAX_SUBSTEPS};
 
-/// FMI platform folder and shared-library suffix of the build target.
-pub fn platform() -> (&'static str, &'static str) {
-    if cfg!(target_os = "windows") {
-        ("win64", "dll")
-    } else if cfg!(target_os = "macos") {
-        ("darwin64", "dylib")
-    } else {
-        ("linux64", "so")
-    }
-}
-
-/// File name cargo gives the cdylib (`libmaizedem_fmu.so` on Linux).
-pub fn cdylib_name() -> String {
-    let (_, ext) = platform();
-    if cfg!(target_os = "windows") {
-        format!("maizedem_fmu.{ext}")
-    } else {
-        format!("libmaizedem_fmu.{ext}")
-    }
-}
+/// Library name of the MaizeLab cdylib (`libmaizedem_fmu.so`).
+pub const LIB_NAME: &str = "maizedem_fmu";
 
 /// The rules of the FMU (shared by documentation/index.html; fmu/README.md says the same).
 const RULES: &str = r#"
@@ -99,31 +79,8 @@ serializing it. fmi2FreeInstance frees the instance's states that were not freed
 "#;
 
 fn documentation() -> String {
-    let info = MaizeLab::info();
+    let rules = RULES.replace("MAX_SUBSTEPS", &DEFAULT_MAX_SUBSTEPS.to_string());
     let mut h = String::new();
-    let _ = write!(
-        h,
-        "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{name}</title>\n<style>body{{font-family:sans-serif;max-width:70em;margin:auto}}table{{border-collapse:collapse}}td,th{{border:1px solid #aaa;padding:2px 6px;vertical-align:top}}</style></head><body>\n<h1>{name} {ver}</h1>\n<p>{desc}</p>\n<p>FMI 2.0 Co-Simulation, modelIdentifier <code>{id}</code>, GUID <code>{guid}</code>.</p>\n",
-        name = escape(info.model_name),
-        ver = escape(info.version),
-        desc = escape(info.description),
-        id = escape(info.model_identifier),
-        guid = escape(MaizeLab::guid())
-    );
-    h.push_str(&RULES.replace("MAX_SUBSTEPS", &DEFAULT_MAX_SUBSTEPS.to_string()));
-    let _ = writeln!(h, "<h2>Capability flags</h2>\n<ul>");
-    for (k, v) in xml::capability_flags::<MaizeLab>() {
-        let _ = writeln!(h, "<li><code>{k}=\"{}\"</code></li>", escape(&v));
-    }
-    let _ = writeln!(h, "</ul>\n<h2>Log categories</h2>\n<ul>");
-    for (n, _, d) in CATEGORIES {
-        let _ = writeln!(h, "<li><code>{n}</code>: {}</li>", escape(d));
-    }
-    let _ = writeln!(
-        h,
-        "</ul><p>With loggingOn = fmi2False at instantiation only the status categories are on; fmi2SetDebugLogging changes them.</p>\n<h2>Variables</h2>"
-    );
-    h.push_str(&xml::html_variable_table::<MaizeLab>());
     let _ = writeln!(h, "<h2>Built-in scenarios</h2>\n<table><tr><th>scenario</th><th>description</th><th>duration (s)</th><th>inputs</th><th>probes</th></tr>");
     for name in catalogue::builtin_names() {
         match catalogue::builtin(name) {
@@ -164,36 +121,12 @@ fn documentation() -> String {
             }
         }
     }
-    let _ = writeln!(h, "</table>\n</body></html>");
-    h
+    let _ = writeln!(h, "</table>");
+    package::documentation::<MaizeLab>(&rules, &h)
 }
 
 /// Write `<out_dir>/MaizeLab.fmu` from the cdylib at `so`: modelDescription.xml,
 /// binaries/&lt;platform&gt;/MaizeLab.&lt;ext&gt;, documentation/index.html. Returns its path.
 pub fn write_fmu(so: &Path, out_dir: &Path) -> Result<PathBuf, String> {
-    let info = MaizeLab::info();
-    xml::check_table::<MaizeLab>()?;
-    let binary = std::fs::read(so).map_err(|e| format!("cannot read the FMU binary {}: {e}", so.display()))?;
-    std::fs::create_dir_all(out_dir).map_err(|e| format!("cannot create {}: {e}", out_dir.display()))?;
-    let path = out_dir.join(format!("{}.fmu", info.model_identifier));
-    let tmp = out_dir.join(format!(".{}.fmu.tmp", info.model_identifier));
-    let f = std::fs::File::create(&tmp).map_err(|e| format!("cannot create {}: {e}", tmp.display()))?;
-    let (plat, ext) = platform();
-    let entries: Vec<(String, Vec<u8>, u32)> = vec![
-        ("modelDescription.xml".into(), xml::model_description::<MaizeLab>().into_bytes(), 0o644),
-        (format!("binaries/{plat}/{}.{ext}", info.model_identifier), binary, 0o755),
-        ("documentation/index.html".into(), documentation().into_bytes(), 0o644),
-    ];
-    let mut z = zip::ZipWriter::new(f);
-    let err = |e: zip::result::ZipError| format!("zip: {e}");
-    for (name, data, mode) in &entries {
-        let opts = zip::write::SimpleFileOptions::default()
-            .compression_method(zip::CompressionMethod::Deflated)
-            .unix_permissions(*mode);
-        z.start_file(name.as_str(), opts).map_err(err)?;
-        z.write_all(data).map_err(|e| format!("zip: {e}"))?;
-    }
-    z.finish().map_err(err)?;
-    std::fs::rename(&tmp, &path).map_err(|e| format!("cannot move {} to {}: {e}", tmp.display(), path.display()))?;
-    Ok(path)
+    package::write_fmu::<MaizeLab>(so, out_dir, &documentation(), &[])
 }

@@ -1,15 +1,16 @@
-/* ABI conformance of MaizeLab.so with the standard's own headers (FMI 2.0 fmi2Functions.h,
- * fmi2FunctionTypes.h, fmi2TypesPlatform.h, as shipped by the pinned fmpy).
+/* ABI conformance of an FMU's shared library (MaizeLab.so, MaizeDrive.so, ...) with the
+ * standard's own headers (FMI 2.0 fmi2Functions.h, fmi2FunctionTypes.h, fmi2TypesPlatform.h,
+ * as shipped by the pinned fmpy).
  *
  * Compiled and run by tests/fmu/test_abi.py with -std=c11 -Wall -Wextra -pedantic -Werror:
  *
- * 1. MaizeLab.fmi2-exports.h (written by build-fmu from the same Rust table the fmi2_export!
- *    macro makes the symbols from) redeclares every export with the C types its Rust
+ * 1. fmi2-exports.h (a copy of the FMU's <NAME>.fmi2-exports.h, written by build-fmu from the
+ *    same Rust table the fmi2_export! macro makes the symbols from) redeclares every export with the C types its Rust
  *    signature resolves to. A redeclaration that differs from the header's (argument count,
  *    an argument's or the result's type, const-ness of a pointee) is a "conflicting types"
  *    error; its _Static_asserts check struct layouts and enum values from the Rust side.
  * 2. Every function of the standard is assigned to the header's fmi2...TYPE pointer, and the
- *    program is linked against MaizeLab.so: a function the binary does not define is an
+ *    program is linked against the FMU's .so: a function the binary does not define is an
  *    undefined reference; an export the standard does not have is an undeclared ...TYPE.
  * 3. At run time fmi2GetVersion and fmi2GetTypesPlatform give the header's strings. */
 #include <stddef.h>
@@ -17,7 +18,7 @@
 #include <string.h>
 
 #include "fmi2Functions.h"
-#include "MaizeLab.fmi2-exports.h"
+#include "fmi2-exports.h"
 
 /* The standard's 44 functions (fmi2Functions.h), through the header's pointer types. */
 #define FMI2_STANDARD(X) \
@@ -44,12 +45,12 @@ int main(void) {
     FMI2_STANDARD(COUNT)
     /* every name of the Rust table must be a standard function with a ...TYPE */
 #define EXPORTED(name) { name##TYPE *p = name; exported += p != NULL; }
-    MAIZELAB_FMI2_EXPORTS(EXPORTED)
+    MAIZEDEM_FMI2_EXPORTS(EXPORTED)
     printf("standard %d exported %d missing %d\n", standard, exported, missing);
     printf("version %s platform %s\n", fmi2GetVersion(), fmi2GetTypesPlatform());
     if (strcmp(fmi2GetVersion(), fmi2Version) != 0 || strcmp(fmi2GetTypesPlatform(), fmi2TypesPlatform) != 0) {
         printf("version or platform differ from the header's %s %s\n", fmi2Version, fmi2TypesPlatform);
         return 1;
     }
-    return (missing == 0 && standard == 44 && exported == MAIZELAB_FMI2_EXPORT_COUNT && exported == 44) ? 0 : 1;
+    return (missing == 0 && standard == 44 && exported == MAIZEDEM_FMI2_EXPORT_COUNT && exported == 44) ? 0 : 1;
 }

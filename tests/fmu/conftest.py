@@ -1,8 +1,9 @@
-"""Fixtures of the MaizeLab FMU tests.
+"""Fixtures of the FMU tests (MaizeLab, MaizeDrive, the co-simulation).
 
-The FMU is built once per session with the project's build command
-(``cargo run -p maizedem-fmu --bin build-fmu --release -- out/fmu``; cargo honours
-CARGO_TARGET_DIR), unless MAIZELAB_FMU names an already built .fmu.
+The FMUs are built once per session with the project's build command
+(``cargo run -p maizedem-fmu --bin build-fmu --release -- out/fmu``, which builds every FMU of
+the workspace; cargo honours CARGO_TARGET_DIR), unless MAIZELAB_FMU names an already built
+MaizeLab.fmu (the other FMUs are then taken from the same directory).
 """
 
 import os
@@ -29,19 +30,31 @@ SCENARIOS = pathlib.Path(__file__).resolve().parent / "scenarios"
 
 
 @pytest.fixture(scope="session")
-def fmu_path():
+def fmu_paths():
+    """{modelIdentifier: path} of every FMU build-fmu wrote (MaizeLab is the last line)."""
     given = os.environ.get("MAIZELAB_FMU")
     if given:
-        return pathlib.Path(given).resolve()
+        d = pathlib.Path(given).resolve().parent
+        return {p.stem: p for p in sorted(d.glob("*.fmu"))}
     out = REPO / "out" / "fmu"
     cmd = ["cargo", "run", "--quiet", "--release", "-p", "maizedem-fmu", "--bin", "build-fmu", "--", str(out)]
     r = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True)
     assert r.returncode == 0, f"build-fmu failed:\n{r.stdout}\n{r.stderr}"
-    path = pathlib.Path(r.stdout.strip().splitlines()[-1])
-    if not path.is_absolute():
-        path = REPO / path
-    assert path.is_file(), path
-    return path
+    paths = {}
+    for line in r.stdout.strip().splitlines():
+        path = pathlib.Path(line)
+        if not path.is_absolute():
+            path = REPO / path
+        assert path.is_file(), path
+        paths[path.stem] = path
+    assert list(paths)[-1] == "MaizeLab", r.stdout
+    return paths
+
+
+@pytest.fixture(scope="session")
+def fmu_path(fmu_paths):
+    given = os.environ.get("MAIZELAB_FMU")
+    return pathlib.Path(given).resolve() if given else fmu_paths["MaizeLab"]
 
 
 @pytest.fixture(scope="session")

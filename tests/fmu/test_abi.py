@@ -1,15 +1,16 @@
-"""ABI conformance of MaizeLab.so with the standard's own headers (issue 33, item 6).
+"""ABI conformance of every FMU's shared library (MaizeLab.so, MaizeDrive.so, ...) with the
+standard's own headers (issue 33, item 6; every FMU build-fmu writes, issue 32).
 
 fmi-sys (bindgen over the official headers) needs libclang at build time, which the machines
 here lack, so the check is the C route, against fmi2Functions.h / fmi2FunctionTypes.h /
 fmi2TypesPlatform.h as shipped by the pinned fmpy (fmpy/c-code):
 
-- build-fmu writes MaizeLab.fmi2-exports.h next to the .fmu: every export redeclared with the
+- build-fmu writes NAME.fmi2-exports.h next to each NAME.fmu: every export redeclared with the
   C types its Rust signature resolves to, generated from the same table the fmi2_export!
-  macro makes the symbols from (fmu/src/fmi2/abi.rs), plus _Static_asserts of the struct
+  macro makes the symbols from (fmu/fmi2/src/abi.rs), plus _Static_asserts of the struct
   layouts and enum values taken from Rust. tests/fmu/abi_check.c includes the official
-  header, then that file, assigns every standard function to its fmi2...TYPE pointer, links
-  against MaizeLab.so and runs: compiled with -Werror, a prototype that disagrees with the
+  header, then that file (copied as fmi2-exports.h), assigns every standard function to its
+  fmi2...TYPE pointer, links against the FMU's .so and runs: compiled with -Werror, a prototype that disagrees with the
   standard is a "conflicting types" error.
 - nm -D: the fmi2 symbols the .so defines are exactly the header's 44 and the table's.
 - negative controls: the same compile with one generated prototype or layout figure altered
@@ -24,6 +25,7 @@ import subprocess
 
 import fmpy
 import pytest
+from fmpy import extract
 
 HERE = pathlib.Path(__file__).resolve().parent
 CCODE = pathlib.Path(fmpy.__file__).resolve().parent / "c-code"
@@ -33,11 +35,33 @@ CFLAGS = ["-std=c11", "-Wall", "-Wextra", "-pedantic", "-Werror"]
 pytestmark = pytest.mark.skipif(shutil.which(CC) is None, reason=f"no C compiler ({CC})")
 
 
+# Every FMU of the workspace (build-fmu writes them all; test_every_fmu_is_checked keeps this
+# list complete).
+FMUS = ["MaizeLab"]
+
+
+@pytest.fixture(scope="module", params=FMUS)
+def fmu(request, fmu_paths):
+    """(name, exports header, shared library) of one FMU, unzipped."""
+    name = request.param
+    assert name in fmu_paths, f"build-fmu did not write {name}.fmu: {sorted(fmu_paths)}"
+    path = fmu_paths[name]
+    h = path.with_name(f"{name}.fmi2-exports.h")
+    assert h.is_file(), f"{h}: build-fmu writes it next to the .fmu"
+    d = pathlib.Path(extract(str(path)))
+    yield name, h, d / "binaries" / "linux64" / f"{name}.so"
+    shutil.rmtree(d, ignore_errors=True)
+
+
 @pytest.fixture(scope="module")
 def exports_h(fmu_path):
     h = pathlib.Path(fmu_path).with_name("MaizeLab.fmi2-exports.h")
     assert h.is_file(), f"{h}: build-fmu writes it next to the .fmu"
     return h
+
+
+def test_every_fmu_is_checked(fmu_paths):
+    assert sorted(fmu_paths) == sorted(FMUS)
 
 
 def header_functions():
@@ -50,7 +74,7 @@ def header_functions():
 def compile_check(tmp, exports_text, so=None):
     d = tmp / "gen"
     d.mkdir(exist_ok=True)
-    (d / "MaizeLab.fmi2-exports.h").write_text(exports_text)
+    (d / "fmi2-exports.h").write_text(exports_text)
     cmd = [CC, *CFLAGS, "-I", str(CCODE), "-I", str(d), str(HERE / "abi_check.c")]
     if so is None:
         cmd += ["-c", "-o", str(tmp / "abi_check.o")]
@@ -59,8 +83,9 @@ def compile_check(tmp, exports_text, so=None):
     return subprocess.run(cmd, capture_output=True, text=True)
 
 
-def test_exports_compile_against_the_official_header_link_and_run(exports_h, unzipdir, tmp_path):
-    so = unzipdir / "binaries" / "linux64" / "MaizeLab.so"
+def test_exports_compile_against_the_official_header_link_and_run(fmu, tmp_path):
+    name, exports_h, so = fmu
+    assert exports_h.read_text().startswith(f"/* {name}: ")
     r = compile_check(tmp_path, exports_h.read_text(), so)
     assert r.returncode == 0, r.stderr
     run = subprocess.run([str(tmp_path / "abi_check")], capture_output=True, text=True)
@@ -69,8 +94,8 @@ def test_exports_compile_against_the_official_header_link_and_run(exports_h, unz
     assert "version 2.0 platform default" in run.stdout
 
 
-def test_the_so_defines_exactly_the_standards_functions(exports_h, unzipdir):
-    so = unzipdir / "binaries" / "linux64" / "MaizeLab.so"
+def test_the_so_defines_exactly_the_standards_functions(fmu):
+    _, exports_h, so = fmu
     nm = subprocess.run(["nm", "-D", "--defined-only", str(so)], capture_output=True, text=True, check=True)
     defined = {parts[2] for parts in (l.split() for l in nm.stdout.splitlines())
                if len(parts) == 3 and parts[1] == "T" and parts[2].startswith("fmi2")}

@@ -774,7 +774,7 @@ struct Parsed<'a> {
 fn parse_state<M: Model>(b: &[u8]) -> Result<Parsed<'_>, String> {
     let short = || format!("truncated ({} bytes)", b.len());
     if b.len() < 8 + 1 + 8 || &b[..8] != SERIAL_MAGIC {
-        return Err("not a MaizeLab FMU state (bad magic)".into());
+        return Err(format!("not a {} FMU state (bad magic)", M::info().model_identifier));
     }
     let (body, sum) = b.split_at(b.len() - 8);
     let sum = u64::from_le_bytes(sum.try_into().unwrap());

@@ -129,8 +129,8 @@ macro_rules! fmi2_export {
     ($m:ty) => {
         #[allow(non_snake_case, clippy::missing_safety_doc)]
         mod fmi2_exports {
-            use $crate::fmi2::api;
-            use $crate::fmi2::types::*;
+            use $crate::api;
+            use $crate::types::*;
             #[allow(unused_imports)]
             use std::ffi::{c_char, c_int};
             type M = $m;
