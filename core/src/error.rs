@@ -131,6 +131,7 @@ impl std::error::Error for Error {}
 pub fn allowed_range(name: &str) -> Option<&'static str> {
     Some(match name {
         "material.youngs_modulus" | "bond.youngs_modulus" => "finite and > 0 (Pa)",
+        "bond_kernel" => "a kernel this CPU runs (0 portable, 1 SSE2, 2 AVX: Kernel::supported)",
         "material.density" | "clump.density" => "finite and > 0 (kg/m³)",
         "material.poisson_ratio" | "bond.poisson_ratio" => "in (−1, 0.5)",
         "interaction.restitution" => "in (0, 1]",

@@ -27,6 +27,7 @@ mod step;
 use heapless::Vec as HVec;
 
 use crate::body::{Clump, Particle};
+use crate::bond::lanes::Kernel;
 use crate::bond::{self, Bond, BondClass, BondStiffness, FailureMode, MAX_BOND_CLASSES};
 use crate::buffers::WorldBuffers;
 use crate::contact::{ClumpRestitution, LawKind as ContactLawKind, MeshContacts, Pair, WallPair};
@@ -136,6 +137,8 @@ pub struct World<S: Storage> {
     /// `bond_rows` / `pair_rows` no longer match the bonds / the Verlet list.
     bond_rows_stale: bool,
     pair_rows_stale: bool,
+    /// The registers of the bond kernel (the same bits on each: [`Kernel`]).
+    bond_kernel: Kernel,
     /// The threads of `config.threads` (none for one).
     #[cfg(feature = "parallel")]
     pool: Option<parallel::Pool>,
@@ -201,6 +204,7 @@ impl<S: Storage> World<S> {
             pair_rows: Adjacency { starts: buffers.pair_rows, entries: buffers.pair_entries },
             bond_rows_stale: true,
             pair_rows_stale: true,
+            bond_kernel: Kernel::best(),
             #[cfg(feature = "parallel")]
             pool,
         })
@@ -253,6 +257,22 @@ impl<S: Storage> World<S> {
         }
         self.config.threads = threads;
         Ok(())
+    }
+
+    /// Run the bond kernel on `kernel`'s registers from now on (at creation the fastest this
+    /// CPU has, [`Kernel::best`]). Results do not depend on it; it is there to check that.
+    /// A kernel this CPU lacks is refused.
+    pub fn set_bond_kernel(&mut self, kernel: Kernel) -> Result<()> {
+        if !kernel.supported() {
+            return Err(Error::InvalidParameter { name: "bond_kernel", value: kernel as u8 as f64 });
+        }
+        self.bond_kernel = kernel;
+        Ok(())
+    }
+
+    /// The registers the bond kernel runs on.
+    pub fn bond_kernel(&self) -> Kernel {
+        self.bond_kernel
     }
 
     // ---------------------------------------------------------------- queries

@@ -90,8 +90,8 @@ impl<S: Storage> World<S> {
         self.refresh_rows();
         let n = self.particles.len();
         // Bonds.
-        let (nb, ps, classes) = (self.bonds.len(), self.particles.as_slice(), &self.classes[..]);
-        pool.zip_chunks(self.bonds.as_mut_slice(), &mut self.bond_loads[..nb], LANES, |b, l| bond_loads(b, ps, classes, l));
+        let (nb, ps, classes, kernel) = (self.bonds.len(), self.particles.as_slice(), &self.classes[..], self.bond_kernel);
+        pool.zip_chunks(self.bonds.as_mut_slice(), &mut self.bond_loads[..nb], LANES, |b, l| bond_loads(kernel, b, ps, classes, l));
         let mut sums = BondSums::start(&mut self.pending_breaks, &mut self.pending_overflow);
         for (k, l) in self.bond_loads[..nb].iter().enumerate() {
             sums.add(k, l);

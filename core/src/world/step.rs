@@ -203,12 +203,12 @@ impl<S: Storage> World<S> {
     /// Stage 2: bond forces.
     fn bond_forces(&mut self, d: &mut Diagnostics) {
         let ps = self.particles.as_mut_slice();
-        let classes = &self.classes;
+        let (classes, kernel) = (&self.classes, self.bond_kernel);
         let mut sums = BondSums::start(&mut self.pending_breaks, &mut self.pending_overflow);
         let mut loads = [BondLoad::EMPTY; LANES];
         for (c, chunk) in self.bonds.as_mut_slice().chunks_mut(LANES).enumerate() {
             let loads = &mut loads[..chunk.len()];
-            bond_loads(chunk, ps, classes, loads);
+            bond_loads(kernel, chunk, ps, classes, loads);
             for (j, (b, l)) in chunk.iter().zip(loads.iter()).enumerate() {
                 if !l.intact {
                     continue;
@@ -548,11 +548,11 @@ pub(super) fn bond_load(b: &mut Bond, ps: &[Particle], classes: &[BondClass]) ->
 }
 
 /// [`bond_load`] of each bond of `bonds` (at most [`LANES`]) into `out`: a full chunk of
-/// intact elastic bonds by the lane kernel (bit-identical, see [`bond::lanes`]), each other
+/// intact elastic bonds by the lane kernel on `kernel`'s registers (bit-identical, see [`bond::lanes`]), each other
 /// bond, and each lane the kernel hands back, alone. Not inlined: one copy of the kernel
 /// serves the one-thread and the threaded step.
 #[inline(never)]
-pub(super) fn bond_loads(bonds: &mut [Bond], ps: &[Particle], classes: &[BondClass], out: &mut [BondLoad]) {
+pub(super) fn bond_loads(kernel: lanes::Kernel, bonds: &mut [Bond], ps: &[Particle], classes: &[BondClass], out: &mut [BondLoad]) {
     debug_assert!(bonds.len() <= LANES && out.len() == bonds.len());
     let mut res = [lanes::Lane::default(); LANES];
     let mut ok = [false; LANES];
@@ -564,6 +564,7 @@ pub(super) fn bond_loads(bonds: &mut [Bond], ps: &[Particle], classes: &[BondCla
         if eligible.contains(&true) {
             let (pa, pb) = (b.each_ref().map(|b| &ps[b.a as usize]), b.each_ref().map(|b| &ps[b.b as usize]));
             ok = lanes::elastic(
+                kernel,
                 b.each_ref(),
                 pa.map(|p| &p.position),
                 pa.map(|p| &p.orientation),
@@ -883,6 +884,16 @@ mod tests {
     /// shortest arc's fallback), broken and plastic bonds among elastic ones.
     #[test]
     fn lane_kernel_is_bit_identical_to_one_bond_path() {
+        use lanes::Kernel;
+        let kernels = [Kernel::Portable, Kernel::Sse2, Kernel::Avx];
+        let supported: heapless::Vec<Kernel, 3> = kernels.into_iter().filter(|k| k.supported()).collect();
+        assert!(supported.contains(&Kernel::best()));
+        for kernel in supported {
+            lane_kernel_matches(kernel);
+        }
+    }
+
+    fn lane_kernel_matches(kernel: lanes::Kernel) {
         let mut rng = Lcg(11);
         let classes = [
             BondClass { tensile_strength: 1e6, shear_strength: 1e6, ..BondClass::elastic(1e9, 0.3) },
@@ -927,23 +938,23 @@ mod tests {
             let want: [BondLoad; 64] = core::array::from_fn(|k| bond_load(&mut want_bonds[k], &ps, &classes));
             let mut got = [BondLoad::EMPTY; 64];
             let split = 1 + round % LANES; // full chunks and tails
-            bond_loads(&mut bonds[..split], &ps, &classes, &mut got[..split]);
+            bond_loads(kernel, &mut bonds[..split], &ps, &classes, &mut got[..split]);
             for (c, o) in bonds[split..n].chunks_mut(LANES).zip(got[split..n].chunks_mut(LANES)) {
-                bond_loads(c, &ps, &classes, o);
+                bond_loads(kernel, c, &ps, &classes, o);
                 if let Ok(c) = <&[Bond; LANES]>::try_from(&*c) {
                     let (pa, pb) = (c.map(|b| &ps[b.a as usize]), c.map(|b| &ps[b.b as usize]));
                     let mut res = [lanes::Lane::default(); LANES];
-                    let ok = lanes::elastic(core::array::from_fn(|l| &c[l]), pa.map(|p| &p.position), pa.map(|p| &p.orientation), pb.map(|p| &p.position), pb.map(|p| &p.orientation), &mut res);
+                    let ok = lanes::elastic(kernel, core::array::from_fn(|l| &c[l]), pa.map(|p| &p.position), pa.map(|p| &p.orientation), pb.map(|p| &p.position), pb.map(|p| &p.orientation), &mut res);
                     lanes_taken += ok.iter().zip(c).filter(|(ok, b)| **ok && b.is_intact() && b.class != 2).count();
                 }
             }
             for k in 0..n {
-                assert_eq!(bits(&got[k]), bits(&want[k]), "round {round} bond {k}: {:?} vs {:?}", got[k], want[k]);
+                assert_eq!(bits(&got[k]), bits(&want[k]), "{kernel:?}, round {round} bond {k}: {:?} vs {:?}", got[k], want[k]);
                 assert_eq!((got[k].intact, got[k].breaks), (want[k].intact, want[k].breaks), "round {round} bond {k}");
                 assert_eq!(bonds[k], want_bonds[k], "round {round} bond {k}");
             }
         }
         // Most lanes went through the kernel (the test is not of the fallback alone).
-        assert!(lanes_taken > 7000, "{lanes_taken}");
+        assert!(lanes_taken > 7000, "{kernel:?}: {lanes_taken}");
     }
 }
