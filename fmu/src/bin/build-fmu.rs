@@ -25,7 +25,10 @@ struct Fmu {
 }
 
 /// Every FMU of the workspace; MaizeLab last (its path is the last line printed).
-const FMUS: &[Fmu] = &[Fmu { name: "MaizeLab", lib: maizedem_fmu::package::LIB_NAME, write: maizedem_fmu::package::write_fmu }];
+const FMUS: &[Fmu] = &[
+    Fmu { name: "MaizeDrive", lib: maizedem_fmu_drive::package::LIB_NAME, write: maizedem_fmu_drive::package::write_fmu },
+    Fmu { name: "MaizeLab", lib: maizedem_fmu::package::LIB_NAME, write: maizedem_fmu::package::write_fmu },
+];
 
 fn main() -> ExitCode {
     let mut out = PathBuf::from("out/fmu");
