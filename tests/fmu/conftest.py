@@ -91,7 +91,8 @@ class Instance:
         self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         addLoggerProxy(byref(self.callbacks))
         self.slave = FMU2Slave(
-            guid=guid or md.guid, unzipDirectory=str(unzipdir), modelIdentifier="MaizeLab", instanceName=name
+            guid=guid or md.guid, unzipDirectory=str(unzipdir), modelIdentifier=md.coSimulation.modelIdentifier,
+            instanceName=name,
         )
         if instantiate:
             self.slave.instantiate(callbacks=self.callbacks, loggingOn=logging_on)
