@@ -83,16 +83,22 @@ def _parameter(name, value):
     return f"              <ssv:Parameter name={quoteattr(name)}>{el}</ssv:Parameter>"
 
 
-def write_ssp(path, drive_fmu, plant_fmu, scenario=SCENARIO, drive_parameters=None, plant_parameters=None):
+def write_ssp(path, drive_fmu, plant_fmu, scenario=SCENARIO, drive_parameters=None, plant_parameters=None,
+              connections=CONNECTIONS):
     """Write the SSP archive `path` coupling MaizeDrive and the plant; returns its path.
 
-    drive_parameters / plant_parameters: {name: value} bound to the components (the plant's
-    ``scenario`` is set to the scenario file's path inside the archive)."""
+    drive_parameters / plant_parameters: {name: value} bound to the components (with a
+    `scenario` file, the plant's ``scenario`` is set to its path inside the archive; pass
+    scenario=None for a plant without one). connections: (start element, start connector, end
+    element, end connector, factor) rows, the default for MaizeLab's input_1 / probe_1 (another
+    plant FMU, e.g. MaizeHeaderRow, names its own connectors)."""
     path = pathlib.Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    scenario = pathlib.Path(scenario)
     drive_parameters = dict(drive_parameters or {})
-    plant_parameters = {"scenario": f"resources/{scenario.name}", **(plant_parameters or {})}
+    plant_parameters = dict(plant_parameters or {})
+    if scenario is not None:
+        scenario = pathlib.Path(scenario)
+        plant_parameters = {"scenario": f"resources/{scenario.name}", **plant_parameters}
     comps = []
     for name, fmu, params in (("Drive", drive_fmu, drive_parameters), ("Plant", plant_fmu, plant_parameters)):
         md = read_model_description(str(fmu))
@@ -118,7 +124,7 @@ def write_ssp(path, drive_fmu, plant_fmu, scenario=SCENARIO, drive_parameters=No
       </ssd:ParameterBindings>
     </ssd:Component>""")
     links = []
-    for a, ca, b, cb, factor in CONNECTIONS:
+    for a, ca, b, cb, factor in connections:
         lt = "" if factor == 1.0 else f'<ssc:LinearTransformation factor="{factor!r}" offset="0.0"/>'
         links.append(f'      <ssd:Connection startElement="{a}" startConnector="{ca}" endElement="{b}" endConnector="{cb}">{lt}</ssd:Connection>'
                      if lt else
@@ -149,7 +155,8 @@ def write_ssp(path, drive_fmu, plant_fmu, scenario=SCENARIO, drive_parameters=No
         z.writestr("SystemStructure.ssd", ssd)
         z.write(drive_fmu, f"resources/{pathlib.Path(drive_fmu).name}")
         z.write(plant_fmu, f"resources/{pathlib.Path(plant_fmu).name}")
-        z.write(scenario, f"resources/{scenario.name}")
+        if scenario is not None:
+            z.write(scenario, f"resources/{scenario.name}")
     tmp.replace(path)
     return path
 
@@ -227,9 +234,10 @@ class Component:
         shutil.rmtree(self.unzip, ignore_errors=True)
 
 
-def run(ssp, stop_time=0.2, step=5e-4, progress=True):
+def run(ssp, stop_time=0.2, step=5e-4, progress=True, record=RECORD):
     """Run the SSP with the Jacobi master at the fixed communication step `step` (s).
 
+    record: {component: [variable, ...]} to record at every communication point.
     Returns {"t": times, "Drive.x": values, "Plant.y": values, ...} (NumPy arrays; row k is the
     communication point t_k, inputs as set for the step that starts there; the last row has the
     inputs of the last step) and the wall time in "wall_s"."""
@@ -247,7 +255,7 @@ def run(ssp, stop_time=0.2, step=5e-4, progress=True):
             f, o = transforms.get((c.startElement, c.startConnector, c.endElement, c.endConnector), (1.0, 0.0))
             links.append((comps[c.startElement], c.startConnector, comps[c.endElement], c.endConnector, f, o))
         n = int(round(stop_time / step))
-        names = [(c, v) for c in comps for v in RECORD.get(c, [])]
+        names = [(c, v) for c in comps for v in record.get(c, [])]
         rec = {f"{c}.{v}": np.empty(n + 1) for c, v in names}
         t = np.arange(n + 1) * step
         t0 = wallclock.perf_counter()

@@ -1,7 +1,7 @@
-//! The drivetrain as one ODE and its fixed-step integrator: the roller shaft (inertia J = J_roller
-//! + i² J_motor at the roller, viscous loss b ω) driven through the gear (ratio i, ideal) by the
-//! motor ([`crate::motor`]) under the PI speed controller ([`crate::pi`]), against the load
-//! torque τ_L of the plant (positive opposing positive rotation):
+//! The drivetrain as one ODE and its fixed-step integrator: the roller shaft (inertia
+//! J = J_roller + i² J_motor at the roller, viscous loss b ω) driven through the gear (ratio i,
+//! ideal) by the motor ([`crate::motor`]) under the PI speed controller ([`crate::pi`]), against
+//! the load torque τ_L of the plant (positive opposing positive rotation):
 //!
 //! ```text
 //! e = r − ω,  u = k_p e + x_i,  τ_m = clamp(u/i, ±τ_lim(i ω)),  τ_d = i τ_m

@@ -2,6 +2,8 @@
 //! time): every entry is an FMU parameter with its value, unit and exactly one of `source`,
 //! `derived` or `assumed`.
 
+#![allow(clippy::neg_cmp_op_on_partial_ord)] // `!(x > 0)` deliberately also catches NaN
+
 use std::sync::OnceLock;
 
 /// The data file, embedded.
