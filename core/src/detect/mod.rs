@@ -355,7 +355,10 @@ where
 }
 
 /// Rebuild the particle–geometry list (see [`rebuild_pairs`]). Candidates are shapes
-/// closer than radius + skin to a particle centre.
+/// closer than radius + skin to a particle centre. Shape by shape, a particle outside the
+/// shape's bounding sphere inflated by its radius and the skin cannot be one and skips the
+/// proximity query; the list is then sorted by (particle, shape), the order of the queries
+/// done particle by particle, so it is the same list.
 pub fn rebuild_wall_pairs<W>(
     particles: &[Particle],
     bodies: &[GeometryBody],
@@ -369,12 +372,21 @@ where
 {
     fresh.clear();
     let mut needed = 0usize;
-    for (i, p) in particles.iter().enumerate() {
-        if matches!(p.motion, Motion::Fixed | Motion::Prescribed) {
-            continue;
-        }
-        for (s, sh) in shapes.iter().enumerate() {
-            let prox = proximity(&sh.shape, &bodies[sh.body as usize], &p.position);
+    for (s, sh) in shapes.iter().enumerate() {
+        let body = &bodies[sh.body as usize];
+        let bound = sh.shape.bounding_sphere().map(|(c, r)| (body.position + body.orientation * c, r));
+        for (i, p) in particles.iter().enumerate() {
+            if matches!(p.motion, Motion::Fixed | Motion::Prescribed) {
+                continue;
+            }
+            if let Some((c, r)) = bound {
+                // 1e-9 of margin: the bound must never cut a pair the query would keep.
+                let reach = (r + p.radius + skin) * (1.0 + 1e-9);
+                if (p.position - c).norm_squared() > reach * reach {
+                    continue;
+                }
+            }
+            let prox = proximity(&sh.shape, body, &p.position);
             if prox.distance < p.radius + skin && prox.distance > -p.radius {
                 needed += 1;
                 let _ = fresh.push(WallPair { particle: i as u32, shape: s as u32, ..WallPair::EMPTY });
@@ -384,6 +396,7 @@ where
     if needed > fresh.capacity() {
         return Err(Error::CapacityExceeded { store: Store::GeometryContacts, capacity: fresh.capacity(), needed });
     }
+    fresh.as_mut_slice().sort_unstable_by_key(|w| w.key());
     let old = list.as_slice();
     let mut k = 0;
     for w in fresh.as_mut_slice() {

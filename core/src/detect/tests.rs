@@ -187,3 +187,45 @@ fn candidates_per_particle_stay_bounded_with_20x_spheres() {
     }
     assert!(per_particle[1] < 1.5 * per_particle[0], "per particle {per_particle:?}: grows with N");
 }
+
+/// The geometry list with the bounding-sphere cut equals the list of every (particle, shape)
+/// the proximity query keeps, in (particle, shape) order: spheres of mixed sizes around a
+/// turned and moved body with triangles, cylinders and a plane, some inside the cylinders.
+#[test]
+fn geometry_list_equals_the_query_of_every_pair() {
+    use crate::geometry::{proximity, GeometryBody, Shape, ShapeEntry};
+    use crate::math::Quat;
+    let mut rng = Rng(7);
+    let mut v = |s: f64| Vec3::new(s * (rng.next() - 0.5), s * (rng.next() - 0.5), s * (rng.next() - 0.5));
+    let mut body = GeometryBody::at(Vec3::new(0.01, -0.02, 0.03), 0);
+    body.orientation = Quat::from_scaled_axis(Vec3::new(0.3, -1.1, 0.7));
+    let mut shapes = vec![ShapeEntry { body: 0, shape: Shape::Plane { point: Vec3::new(0.0, 0.0, -0.04), normal: Vec3::z() } }];
+    for k in 0..12 {
+        let c = v(0.08);
+        shapes.push(ShapeEntry { body: 0, shape: Shape::Triangle { vertices: [c, c + v(0.03), c + v(0.03)] } });
+        if k % 3 == 0 {
+            let axis = v(1.0).normalize();
+            shapes.push(ShapeEntry { body: 0, shape: Shape::Cylinder { center: v(0.06), axis, radius: 0.004 + 0.01 * k as f64 / 12.0, half_length: 0.02 } });
+        }
+    }
+    let ps: Vec<Particle> = (0..3000).map(|k| sphere(body.position + v(0.12), if k % 10 == 0 { 0.006 } else { 0.0012 })).collect();
+    let skin = 0.0008;
+    let bodies = [body];
+    let mut want = Vec::new();
+    for (i, p) in ps.iter().enumerate() {
+        for (s, sh) in shapes.iter().enumerate() {
+            let prox = proximity(&sh.shape, &bodies[0], &p.position);
+            if prox.distance < p.radius + skin && prox.distance > -p.radius {
+                want.push((i as u32, s as u32));
+            }
+        }
+    }
+    let cap = want.len() + 10;
+    let (mut a, mut b) = (vec![WallPair::EMPTY; cap], vec![WallPair::EMPTY; cap]);
+    let mut list = Pool::new(&mut a[..], Store::GeometryContacts);
+    let mut fresh = Pool::new(&mut b[..], Store::GeometryContacts);
+    rebuild_wall_pairs(&ps, &bodies, &shapes, skin, &mut list, &mut fresh).unwrap();
+    let got: Vec<(u32, u32)> = list.as_slice().iter().map(|w| (w.particle, w.shape)).collect();
+    assert!(want.len() > 200, "the set-up must touch: {}", want.len());
+    assert_eq!(got, want);
+}

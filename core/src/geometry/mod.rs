@@ -38,6 +38,21 @@ pub enum Shape {
     },
 }
 
+impl Shape {
+    /// A sphere (centre in the body frame, radius) holding the whole shape; none for a plane.
+    pub fn bounding_sphere(&self) -> Option<(Vec3, f64)> {
+        match self {
+            Shape::Plane { .. } => None,
+            Shape::Cylinder { center, radius, half_length, .. } => Some((*center, libm::sqrt(radius * radius + half_length * half_length))),
+            Shape::Triangle { vertices } => {
+                let c = (vertices[0] + vertices[1] + vertices[2]) / 3.0;
+                let r = vertices.iter().fold(0.0f64, |m, v| m.max((v - c).norm()));
+                Some((c, r))
+            }
+        }
+    }
+}
+
 /// A shape and the body it belongs to.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ShapeEntry {
@@ -74,8 +89,10 @@ pub struct GeometryBody {
     pub torque: Vec3,
     /// Work done by the body on the particles since creation (J).
     pub work: f64,
-    /// Pose at the last geometry-list build, and the reach (m) of the particles from the
-    /// origin then: together they bound how far any touched body point has moved since.
+    /// Pose at the last geometry-list build, and the reach (m) then: the farthest a body
+    /// point that can touch a particle lies from the origin (its shapes' extent, or the
+    /// particles' distance if nearer). Together they bound how far any touched body point
+    /// has moved since.
     pub(crate) built_position: Vec3,
     pub(crate) built_orientation: Quat,
     pub(crate) reach: f64,

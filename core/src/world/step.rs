@@ -115,31 +115,33 @@ impl<S: Storage> World<S> {
         let n = self.particles.len();
         let ps = self.particles.as_slice();
         let disp = libm::sqrt(detect::max_displacement_sq(ps, &self.reference_positions[..n]));
-        let pairs_stale = self.lists_stale || disp >= 0.5 * self.skin;
         let mut geo_disp = 0.0f64;
         for b in self.bodies.as_slice() {
             let turn = rotation_vector(&(b.orientation * b.built_orientation.inverse())).norm();
             geo_disp = geo_disp.max((b.position - b.built_position).norm() + turn * b.reach);
         }
-        let walls_stale = self.walls_stale || pairs_stale || disp + geo_disp >= self.skin;
-        if !pairs_stale && !walls_stale {
+        // Pairs hold while every particle moved less than half the skin, the geometry list
+        // while particle and geometry motion together stay under it. Both lists share one
+        // reference of the particles' positions, so they are rebuilt together: a wall-only
+        // rebuild would reset the reference under the pairs, which could then close by more
+        // than the skin between their builds unseen.
+        let stale = self.lists_stale || self.walls_stale || disp >= 0.5 * self.skin || disp + geo_disp >= self.skin;
+        if !stale {
             return Ok(());
         }
         let r_max = ps.iter().fold(0.0f64, |m, p| m.max(p.radius));
-        if pairs_stale {
-            detect::rebuild_pairs(
-                ps,
-                &mut self.grid,
-                self.skin,
-                r_max,
-                self.bonds.as_slice(),
-                &self.bond_order[..self.bonds.len()],
-                &mut self.pairs,
-                &mut self.pairs_scratch,
-            )?;
-            self.pair_rows_stale = true;
-        }
-        if walls_stale && !self.shapes.is_empty() {
+        detect::rebuild_pairs(
+            ps,
+            &mut self.grid,
+            self.skin,
+            r_max,
+            self.bonds.as_slice(),
+            &self.bond_order[..self.bonds.len()],
+            &mut self.pairs,
+            &mut self.pairs_scratch,
+        )?;
+        self.pair_rows_stale = true;
+        if !self.shapes.is_empty() {
             if let Err(e) = detect::rebuild_wall_pairs(
                 ps,
                 self.bodies.as_slice(),
@@ -153,25 +155,25 @@ impl<S: Storage> World<S> {
                 self.lists_stale = true;
                 return Err(e);
             }
-            for b in self.bodies.as_mut_slice() {
+            let shapes = self.shapes.as_slice();
+            for (k, b) in self.bodies.as_mut_slice().iter_mut().enumerate() {
                 b.built_position = b.position;
                 b.built_orientation = b.orientation;
+                // A turn of θ moves a point of the body's surface at q (body frame) by at
+                // most θ|q|: |q| is bounded by the body's own extent (its shapes' bounding
+                // spheres; a plane has none) and, for the points that can matter, by the
+                // farthest particle's reach.
+                let extent = shapes.iter().filter(|s| s.body as usize == k).fold(0.0f64, |m, s| m.max(s.shape.bounding_sphere().map_or(f64::INFINITY, |(c, r)| c.norm() + r)));
                 let far = ps.iter().fold(0.0f64, |m, p| m.max((p.position - b.position).norm()));
-                b.reach = far + r_max + self.skin;
+                b.reach = extent.min(far + r_max + self.skin);
             }
         }
-        if pairs_stale || walls_stale {
-            // Both lists now hold for the current positions: one reference for both.
-            for (r, p) in self.reference_positions.iter_mut().zip(ps) {
-                *r = p.position;
-            }
-            if pairs_stale {
-                self.diagnostics.rebuilds[0] += 1;
-            }
-            self.diagnostics.rebuilds[1] += 1;
+        // Both lists now hold for the current positions: one reference for both.
+        for (r, p) in self.reference_positions.iter_mut().zip(ps) {
+            *r = p.position;
         }
-        // A particle rebuild without a wall rebuild would shift the reference under the
-        // wall list; the condition above rebuilds walls whenever pairs are rebuilt.
+        self.diagnostics.rebuilds[0] += 1;
+        self.diagnostics.rebuilds[1] += 1;
         self.lists_stale = false;
         self.walls_stale = false;
         self.r_max = r_max;
