@@ -17,6 +17,7 @@
 //! | `pith` | the set's `[model] section_b_pith` | `1`: Section B internodes get a pith core (ours, not the thesis: data/plant.toml `[structure.section_B_pith]`); `0`: hollow as in the thesis |
 //! | `ear_restitution` | the set's `[model] ear_body_restitution` | EC, ED: `body`: the ear rebounds with e as one body however many of its spheres touch (ours, not the thesis: core `ClumpRestitution::Body`); `spheres`: E.6 per sphere contact as in the thesis |
 //! | `direction` | 0 | SC, LC, TB: loading direction (degrees): the sample is turned by it about its axis, the tool still loads along −z (5.3.1, Figure 5.8(a): 0°, 45°, 90°, 135°) |
+//! | `lead` | 0 | RU: the row unit starts `lead` s × the forward speed farther from the plant (docs/row_unit.md) |
 //! | others | | experiment-specific (e.g. EC `sheet=steel|polyethylene`, `orientation=axial|radial`; DC `ends=fixed|free`, `edge=sharp|round`, `length`) |
 //!
 //! Quasi-static accelerations (`rate`, `mass`) are explicit in the name and reported by
@@ -27,6 +28,7 @@ pub mod dc;
 pub mod ec;
 pub mod ed;
 pub mod lc;
+pub mod ru;
 pub mod sc;
 pub mod tb;
 
@@ -39,7 +41,7 @@ pub use common::{default_set, Options};
 
 /// Every experiment: its name and its builder, in the thesis's order of presentation.
 const EXPERIMENTS: &[(&str, fn(&Options) -> Result<ScenarioFile>)] =
-    &[("SC", sc::build), ("LC", lc::build), ("TB", tb::build), ("CB", cb::build), ("DC", dc::build), ("ED", ed::build), ("EC", ec::build)];
+    &[("SC", sc::build), ("LC", lc::build), ("TB", tb::build), ("CB", cb::build), ("DC", dc::build), ("ED", ed::build), ("EC", ec::build), ("RU", ru::build)];
 
 /// Experiment names.
 pub fn names() -> impl ExactSizeIterator<Item = &'static str> + Clone {
