@@ -27,7 +27,11 @@
 //! `chain_speed`) and outputs are those of [`driver::RowUnit`], which also settles the plant
 //! and saves the settled state (docs/row_unit.md).
 //!
-//! **Options.** `resolution`, `set`, `seed`, `pith` (default 0 here: Section B hollow as in
+//! **Options.** `stalk` = `flexible` (default: the bonded plant) | `rigid` (every stalk
+//! sphere Fixed, no stalk bonds, no core, no support loads: only the shank and the ear move;
+//! a cheap check of the unit's bookkeeping, as ED's `stalk=rigid`); `gap` (mm, default
+//! data/row_unit.toml [machine] initial_distance_mm): the rollers' front ends' distance to
+//! the stalk surface at the start; `resolution`, `set`, `seed`, `pith` (default 0 here: Section B hollow as in
 //! the thesis; with the pith the whole plant needs 33 materials, over the engine's 32); `lead` (s, default 0):
 //! the unit starts `lead` × forward speed farther away, so that a plain run (CLI) settles
 //! the plant for `lead` s before the unit arrives (the thesis: 0.25 s); the driver settles
@@ -181,7 +185,8 @@ pub fn merge_identical_classes(classes: &mut Vec<crate::scenario::BondClassDef>,
 
 /// Build the RU scenario.
 pub fn build(o: &Options) -> Result<ScenarioFile> {
-    o.only(&["lead", "ear_restitution"])?;
+    o.only(&["lead", "gap", "stalk", "ear_restitution"])?;
+    let rigid = o.choice("stalk", &["flexible", "rigid"])? == "rigid";
     if o.rate.is_some() || o.mass != 1.0 {
         return Err(LabError::Invalid("RU: rate and mass are not options of the row unit (a dynamic passage at the machine's speeds)".into()));
     }
@@ -197,6 +202,10 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
     let d = data()?;
     let mm = 1e-3;
     let n = |s: &str, k: &str| number(&d, s, k);
+    let gap0 = match o.extra.get("gap") {
+        None => n("machine", "initial_distance_mm")? * mm,
+        Some(v) => v.parse::<f64>().ok().filter(|x| x.is_finite() && *x > 0.0).ok_or_else(|| LabError::Invalid(format!("RU gap = '{v}' is not a distance > 0 (mm)")))? * mm,
+    };
     if n("stalk_rollers", "inclination_deg")? != 0.0 {
         return Err(LabError::Invalid("data/row_unit.toml: only horizontal stalk rollers (inclination_deg = 0) are built".into()));
     }
@@ -235,10 +244,13 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
     let mut loads = Vec::new();
     let f_support = n("support", "downward_force_per_particle_N")?;
     let mut r_stump: f64 = 0.0;
-    for s in &seg.spheres {
+    // Rigid: the core is unreachable inside the fixed skin and is left out (as ED).
+    for s in seg.spheres.iter().filter(|s| !(rigid && s.type_id % 10 == 3)) {
         let mut s = s.clone();
         s.position = [s.position[1], s.position[2], s.position[0] - shift];
-        if s.position[2] < bore_depth {
+        if rigid {
+            s.motion = MotionDef::Fixed;
+        } else if s.position[2] < bore_depth {
             let k = loads.len();
             s.name = Some(support_load(k));
             loads.push(LoadDef { name: support_load(k), particle: support_load(k), force: [0.0, 0.0, -f_support], torque: [0.0; 3] });
@@ -256,7 +268,7 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
     for k in [BondKind::StalkShank, BondKind::Shank, BondKind::ShankEar] {
         bond_classes.push(set.bond_class(k, 6)?);
     }
-    let mut rules = seg.rules.clone();
+    let mut rules = if rigid { Vec::new() } else { seg.rules.clone() };
     rules.push(FormRule { types: [TYPE_SHANK_TIP, TYPE_EAR], class: BondKind::ShankEar.class_name(6) });
     for k in [1, 2] {
         rules.push(FormRule { types: [TYPE_SHANK_BASE, crate::plant::type_id(6, k)], class: BondKind::StalkShank.class_name(6) });
@@ -280,7 +292,7 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
     let z_axis = n("stalk_rollers", "axis_height_mm")? * mm;
     // The stalk's radius at the rollers' height: its spheres' largest reach there.
     let r_here = seg.spheres.iter().filter(|s| (s.position[0] - shift - z_axis).abs() < r_tip).map(|s| s.position[1].hypot(s.position[2]) + s.radius).fold(0.0, f64::max);
-    let y0 = -(r_here + n("machine", "initial_distance_mm")? * mm) - lead * speeds.forward;
+    let y0 = -(r_here + gap0) - lead * speeds.forward;
 
     let gap = n("deck_plates", "gap_mm")? * mm;
     let z_deck = z_axis + n("deck_plates", "height_above_roller_axis_mm")? * mm;
@@ -295,18 +307,18 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
     ];
 
     let (cr, cb) = (n("chopping_blade", "radius_mm")? * mm, n("chopping_blade", "blades")? as usize);
-    let (ct, cw) = (n("chopping_blade", "thickness_mm")? * mm, n("chopping_blade", "width_mm")? * mm);
+    let cw = n("chopping_blade", "width_mm")? * mm;
     let chopper_pos = [n("chopping_blade", "axis_offset_x_mm")? * mm, y0 + n("chopping_blade", "axis_u_mm")? * mm, z_axis - n("chopping_blade", "below_roller_axis_mm")? * mm];
-    let chopper_shapes = parts::rotor(cb, 0.03, cr, cw, ct, 0.0);
+    let chopper_shapes = parts::rotor(cb, 0.03, cr, cw, true, 0.0);
 
     let rp = n("gathering_chains", "sprocket_pitch_radius_mm")? * mm;
     let lug_len = n("gathering_chains", "lug_height_mm")? * mm;
-    let (lugs, lug_t) = (n("gathering_chains", "lug_count")? as usize, n("gathering_chains", "lug_thickness_mm")? * mm);
+    let (lugs, lug_h) = (n("gathering_chains", "lug_count")? as usize, n("gathering_chains", "lug_width_mm")? * mm);
     let sx = n("gathering_chains", "sprocket_x_mm")? * mm;
     let z_chain = z_deck + n("gathering_chains", "height_above_deck_mm")? * mm;
     // Lugs reach from the slot edge's inner side: tip at |X| = sx − (rp + lug_len − 10 mm - ...).
     let lug_r1 = sx - (h - 5.0 * mm);
-    let lug_shapes = parts::rotor(lugs, lug_r1 - lug_len, lug_r1, lug_t, lug_t, 0.0);
+    let lug_shapes = parts::rotor(lugs, lug_r1 - lug_len, lug_r1, lug_h, false, 0.0);
     if lug_r1 - lug_len <= 0.0 || (rp - lug_r1).abs() > lug_len {
         return Err(LabError::Invalid(format!("data/row_unit.toml: the chain lugs (r {:.1}…{:.1} mm) do not fit the sprocket (pitch r {:.1} mm)", (lug_r1 - lug_len) / mm, lug_r1 / mm, rp / mm)));
     }
@@ -349,9 +361,10 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
     outputs.push(OutputDef { clump: Some("ear".into()), quantity: "position".into(), component: Some("z".into()), ..probe("ear.z", "m", "height of the ear's centre of mass") });
 
     let description = format!(
-        "Header row unit (5.5, chapter 8): whole plant N-1…N-11 ({stalk_count} stalk spheres, {} in the support with {f_support} N down each), shank on IN-6, ear clump; support bore r {:.2} mm, depth {:.0} mm; \
+        "Header row unit (5.5, chapter 8): whole plant N-1…N-11 ({} stalk: {stalk_count} spheres, {} in the support with {f_support} N down each), shank on IN-6, ear clump; support bore r {:.2} mm, depth {:.0} mm; \
          rollers r {:.0}/{:.0} mm × {:.0} mm at {:.0} mm above the soil, deck plates {:.0} mm gap at {:.0} mm, chopper r {:.0} mm; the unit {:.1} mm from the stalk (lead {lead} s), \
          {} m/s forward, rollers {:.0} rpm, chopper {:.0} rpm, chains {} m/s; gravity {g}; parameter set {}; bond classes merged (equal): {}",
+        if rigid { "rigid" } else { "flexible" },
         loads.len(),
         r_bore / mm,
         bore_depth / mm,
@@ -372,13 +385,13 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
     );
     Ok(ScenarioFile {
         scenario: Meta {
-            name: format!("RU?resolution={}&set={}&seed={}&lead={lead}{}{}", res.name(), o.set, o.seed, o.pith_suffix(), o.ear_restitution_suffix()),
+            name: format!("RU?resolution={}&set={}&seed={}&lead={lead}&gap={}&stalk={}{}{}", res.name(), o.set, o.seed, gap0 / mm, if rigid { "rigid" } else { "flexible" }, o.pith_suffix(), o.ear_restitution_suffix()),
             description,
             duration: lead + 0.3,
             tool: Some("roller_left".into()),
             tool_axis: Some([0.0, 1.0, 0.0]),
         },
-        numerics: Numerics { dt: 0.0, dt_safety: 0.5, gravity: [0.0, 0.0, -g], density_scale: 1.0, seed: o.seed, clump_restitution, mesh_contacts: set.mesh_contacts(), ..Numerics::default() },
+        numerics: Numerics { dt: 0.0, dt_safety: 0.5, skin: if rigid { 5e-3 } else { 0.0 }, gravity: [0.0, 0.0, -g], density_scale: 1.0, seed: o.seed, clump_restitution, mesh_contacts: set.mesh_contacts(), ..Numerics::default() },
         capacity: Default::default(),
         materials,
         interactions,

@@ -58,16 +58,19 @@ pub fn roller(r_core: f64, r_tip: f64, knives: usize, thick: f64, length: f64, c
     shapes
 }
 
-/// A rotor about the Z axis through the origin: `count` radial flat bars from `r0` to `r1`,
-/// `width` wide (tangentially), `thick` thick (along Z, centred on z = 0), the first along +X
-/// turned by `phase`.
-pub fn rotor(count: usize, r0: f64, r1: f64, width: f64, thick: f64, phase: f64) -> Vec<ShapeDef> {
+/// A rotor about the Z axis through the origin: `count` radial blades from `r0` to `r1`,
+/// the first along +X turned by `phase`; each a flat plate (two triangles, two-sided) —
+/// `flat`: horizontal, `width` wide (tangentially); else vertical, `width` tall (along Z),
+/// centred on z = 0. Plates, not boxes: the engine tests every free particle against every
+/// triangle when it rebuilds the geometry list, so triangles cost.
+pub fn rotor(count: usize, r0: f64, r1: f64, width: f64, flat: bool, phase: f64) -> Vec<ShapeDef> {
     (0..count)
         .map(|k| {
             let t = phase + 2.0 * PI * k as f64 / count as f64;
-            let (d, n) = ([t.cos(), t.sin(), 0.0], [-t.sin(), t.cos(), 0.0]);
-            let o = [0, 1, 2].map(|i| r0 * d[i] - 0.5 * width * n[i] + if i == 2 { -0.5 * thick } else { 0.0 });
-            block(o, d.map(|x| x * (r1 - r0)), n.map(|x| x * width), [0.0, 0.0, thick])
+            let d = [t.cos(), t.sin(), 0.0];
+            let n = if flat { [-t.sin(), t.cos(), 0.0] } else { [0.0, 0.0, 1.0] };
+            let p = |r: f64, s: f64| [0, 1, 2].map(|i| r * d[i] + s * n[i]);
+            quad([p(r0, -0.5 * width), p(r1, -0.5 * width), p(r1, 0.5 * width), p(r0, 0.5 * width)])
         })
         .collect()
 }
