@@ -4,7 +4,7 @@
 //! (only the shank and the ear move): the flexible coarse plant takes ~0.14 s per step at
 //! dt 2.1e-7 s, ~1.2 M steps to settle (docs/row_unit.md).
 
-use maizedem_core::{Motion, Vec3};
+use maizedem_core::Vec3;
 use maizedem_lab::experiment::ru::driver::{RowUnit, OUTPUTS};
 use maizedem_lab::experiment::ru::{data, number, Speeds};
 use maizedem_lab::experiment::Options;
@@ -36,6 +36,25 @@ fn support_load_is_8_77_n_per_support_particle() {
     }
     eprintln!("{n} support spheres, {:.1} N down in total (the thesis: 5000 N at its resolution)", 8.77 * n as f64);
     assert!(n > 100, "{n} support spheres");
+    // Nothing of the unit or the support overlaps the plant at the start (the stump rests on
+    // the soil plane: touching, no overlap).
+    let mut closest = f64::INFINITY;
+    for sh in w.shapes() {
+        let body = &w.geometry_bodies()[sh.body as usize];
+        for p in w.particles() {
+            let gap = maizedem_core::geometry::proximity(&sh.shape, body, &p.position).distance - p.radius;
+            assert!(gap > -1e-9, "sphere at {:?} overlaps a shape of body {} by {:e} m", p.position, sh.body, -gap);
+            if sh.body != 0 {
+                closest = closest.min(gap);
+            }
+        }
+    }
+    eprintln!("closest gap between the plant and the unit at the start: {:.2} mm", closest * 1e3);
+    assert!(closest > 0.0);
+    // Options the row unit refuses.
+    for bad in ["RU?rate=2", "RU?mass=2", "RU?lead=-1", "RU?gap=0", "RU?stalk=bent", "RU?front=1"] {
+        assert!(maizedem_lab::load(bad).is_err(), "{bad} accepted");
+    }
 }
 
 /// The shank and ear on the (rigid) stalk settle: the ear's speed stays below 1e-3 m/s for
@@ -188,15 +207,25 @@ fn passage() {
     let names: Vec<&str> = OUTPUTS.iter().map(|o| o.0).collect();
     writeln!(csv, "{}", names.join(",")).unwrap();
     let n = (horizon / h).round() as usize;
-    let (t0, wall) = (ru.run().time(), std::time::Instant::now());
+    let (t0, wall, cpu0) = (ru.run().time(), std::time::Instant::now(), cpu_seconds());
     for i in 0..n {
         ru.advance(h).unwrap();
         let o = ru.outputs();
         writeln!(csv, "{}", o.iter().map(|x| format!("{x:.6e}")).collect::<Vec<_>>().join(",")).unwrap();
         if (i + 1) % (n / 20).max(1) == 0 {
-            eprintln!("t {:.5} s: roller torques {:.2} / {:.2} N·m, chopper {:.2} N·m, ear force {:.2} N, broken {}, wall {:.0} s", o[0], o[1], o[2], o[3], o[4], o[10], wall.elapsed().as_secs_f64());
+            eprintln!("t {:.5} s: roller torques {:.2} / {:.2} N·m, chopper {:.2} N·m, ear force {:.2} N, broken {}, wall {:.0} s, CPU {:.0} s", o[0], o[1], o[2], o[3], o[4], o[10], wall.elapsed().as_secs_f64(), cpu_seconds() - cpu0);
         }
     }
     let sim = ru.run().time() - t0;
-    eprintln!("{sim:.4e} s simulated in {:.1} s wall: {:.3e} s wall per simulated second", wall.elapsed().as_secs_f64(), wall.elapsed().as_secs_f64() / sim);
+    let cpu = cpu_seconds() - cpu0;
+    eprintln!("{sim:.4e} s simulated in {:.1} s wall, {cpu:.1} s CPU (this process): {:.3e} s wall, {:.3e} s CPU per simulated second", wall.elapsed().as_secs_f64(), wall.elapsed().as_secs_f64() / sim, cpu / sim);
+}
+
+/// CPU time of this process so far (s), from /proc/self/stat (utime + stime, 100 ticks/s);
+/// the machine is shared, so wall time overstates the cost.
+fn cpu_seconds() -> f64 {
+    let s = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    let f: Vec<&str> = s.rsplit_once(')').map(|x| x.1).unwrap_or("").split_whitespace().collect();
+    let tick = |k: usize| f.get(k).and_then(|x| x.parse::<f64>().ok()).unwrap_or(0.0);
+    (tick(11) + tick(12)) / 100.0
 }

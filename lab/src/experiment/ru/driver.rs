@@ -264,7 +264,8 @@ impl RowUnit {
     }
 
     /// (cut pieces of ≥ 2 particles, loose single particles): the connected components of
-    /// the intact-bond graph (a clump one node) other than the one holding the support spheres.
+    /// the intact-bond graph (a clump one node; fixed spheres left out) other than the one
+    /// holding the support spheres.
     pub fn pieces(&self) -> (usize, usize) {
         let w = self.run.world();
         let ps = w.particles();
@@ -293,7 +294,7 @@ impl RowUnit {
         let root = self.support_loads.first().map(|&(i, _)| find(&mut parent, node(i)));
         let mut size = vec![0usize; parent.len()];
         for i in 0..ps.len() as u32 {
-            if ps[i as usize].clump == u32::MAX {
+            if ps[i as usize].clump == u32::MAX && ps[i as usize].motion != maizedem_core::Motion::Fixed {
                 let r = find(&mut parent, i as usize);
                 size[r] += 1;
             }
