@@ -229,3 +229,27 @@ fn cpu_seconds() -> f64 {
     let tick = |k: usize| f.get(k).and_then(|x| x.parse::<f64>().ok()).unwrap_or(0.0);
     (tick(11) + tick(12)) / 100.0
 }
+
+/// Which bonds break in the first steps of the flexible plant, and where:
+/// `RU_STEPS=300 cargo test -p maizedem-lab --test row_unit breakage_census -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn breakage_census() {
+    let mut ru = RowUnit::new(&std::env::var("RU_SPEC").unwrap_or_else(|_| "RU".into())).unwrap();
+    let steps: usize = std::env::var("RU_STEPS").ok().and_then(|s| s.parse().ok()).unwrap_or(300);
+    let dt = ru.run().dt();
+    for _ in 0..steps {
+        ru.advance(dt).unwrap();
+    }
+    let w = ru.run().world();
+    let names = ru.run().output_names().to_vec();
+    for n in names.iter().filter(|n| n.starts_with("broken_bonds.")) {
+        let v = ru.output(n).unwrap();
+        if v > 0.0 {
+            eprintln!("{n}: {v}");
+        }
+    }
+    let z: Vec<f64> = w.bonds().iter().filter(|b| !b.is_intact()).map(|b| w.particles()[b.a as usize].position.z).collect();
+    let (lo, hi) = z.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| (l.min(x), h.max(x)));
+    eprintln!("{} broken after {steps} steps ({:.2e} s); heights {:.1}…{:.1} mm; ear speed {:.2e} m/s", z.len(), ru.run().time(), lo * 1e3, hi * 1e3, ru.ear_speed());
+}
