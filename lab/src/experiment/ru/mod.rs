@@ -31,7 +31,9 @@
 //! sphere Fixed, no stalk bonds, no core, no support loads: only the shank and the ear move;
 //! a cheap check of the unit's bookkeeping, as ED's `stalk=rigid`); `gap` (mm, default
 //! data/row_unit.toml [machine] initial_distance_mm): the rollers' front ends' distance to
-//! the stalk surface at the start; `resolution`, `set`, `seed`, `pith` (default 0 here: Section B hollow as in
+//! the stalk surface at the start; `support_load` = `all` (default: 8.77 N on every sphere in
+//! the bore, 5.5) | `skin` (not on the core spheres, which the load pushes through the
+//! stump's weak core bonds: docs/row_unit.md); `resolution`, `set`, `seed`, `pith` (default 0 here: Section B hollow as in
 //! the thesis; with the pith the whole plant needs 33 materials, over the engine's 32); `lead` (s, default 0):
 //! the unit starts `lead` × forward speed farther away, so that a plain run (CLI) settles
 //! the plant for `lead` s before the unit arrives (the thesis: 0.25 s); the driver settles
@@ -185,7 +187,8 @@ pub fn merge_identical_classes(classes: &mut Vec<crate::scenario::BondClassDef>,
 
 /// Build the RU scenario.
 pub fn build(o: &Options) -> Result<ScenarioFile> {
-    o.only(&["lead", "gap", "stalk", "ear_restitution"])?;
+    o.only(&["lead", "gap", "stalk", "support_load", "ear_restitution"])?;
+    let load_core = o.choice("support_load", &["all", "skin"])? == "all";
     let rigid = o.choice("stalk", &["flexible", "rigid"])? == "rigid";
     if o.rate.is_some() || o.mass != 1.0 {
         return Err(LabError::Invalid("RU: rate and mass are not options of the row unit (a dynamic passage at the machine's speeds)".into()));
@@ -250,7 +253,7 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
         s.position = [s.position[1], s.position[2], s.position[0] - shift];
         if rigid {
             s.motion = MotionDef::Fixed;
-        } else if s.position[2] < bore_depth {
+        } else if s.position[2] < bore_depth && (load_core || s.type_id % 10 != 3) {
             let k = loads.len();
             s.name = Some(support_load(k));
             loads.push(LoadDef { name: support_load(k), particle: support_load(k), force: [0.0, 0.0, -f_support], torque: [0.0; 3] });
@@ -385,7 +388,7 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
     );
     Ok(ScenarioFile {
         scenario: Meta {
-            name: format!("RU?resolution={}&set={}&seed={}&lead={lead}&gap={}&stalk={}{}{}", res.name(), o.set, o.seed, gap0 / mm, if rigid { "rigid" } else { "flexible" }, o.pith_suffix(), o.ear_restitution_suffix()),
+            name: format!("RU?resolution={}&set={}&seed={}&lead={lead}&gap={}&stalk={}&support_load={}{}{}", res.name(), o.set, o.seed, gap0 / mm, if rigid { "rigid" } else { "flexible" }, if load_core { "all" } else { "skin" }, o.pith_suffix(), o.ear_restitution_suffix()),
             description,
             duration: lead + 0.3,
             tool: Some("roller_left".into()),
