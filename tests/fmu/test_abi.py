@@ -37,7 +37,7 @@ pytestmark = pytest.mark.skipif(shutil.which(CC) is None, reason=f"no C compiler
 
 # Every FMU of the workspace (build-fmu writes them all; test_every_fmu_is_checked keeps this
 # list complete).
-FMUS = ["MaizeLab", "MaizeDrive"]
+FMUS = ["MaizeLab", "MaizeDrive", "MaizeHeaderRow"]
 
 
 @pytest.fixture(scope="module", params=FMUS)

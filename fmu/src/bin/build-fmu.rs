@@ -27,6 +27,7 @@ struct Fmu {
 /// Every FMU of the workspace; MaizeLab last (its path is the last line printed).
 const FMUS: &[Fmu] = &[
     Fmu { name: "MaizeDrive", lib: maizedem_fmu_drive::package::LIB_NAME, write: maizedem_fmu_drive::package::write_fmu },
+    Fmu { name: "MaizeHeaderRow", lib: maizedem_fmu_header_row::package::LIB_NAME, write: maizedem_fmu_header_row::package::write_fmu },
     Fmu { name: "MaizeLab", lib: maizedem_fmu::package::LIB_NAME, write: maizedem_fmu::package::write_fmu },
 ];
 

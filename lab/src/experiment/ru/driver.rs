@@ -79,8 +79,14 @@ impl RowUnit {
 
     /// From a built RU scenario.
     pub fn from_scenario(scenario: &Scenario) -> Result<RowUnit> {
+        Self::from_scenario_within(scenario, crate::run::default_memory_budget())
+    }
+
+    /// [`Self::from_scenario`] with the world's buffers limited to `memory_budget` bytes
+    /// ([`Run::build_within`]).
+    pub fn from_scenario_within(scenario: &Scenario, memory_budget: usize) -> Result<RowUnit> {
         let file = scenario.file();
-        let run = Run::build(scenario)?;
+        let run = Run::build_within(scenario, memory_budget)?;
         let geo = |n: &str| file.geometry.iter().position(|g| g.name == n).map(|i| i as u32).ok_or_else(|| LabError::Invalid(format!("RU: no geometry body {n}")));
         let input = |n: String| run.input_index(&n).ok_or_else(|| LabError::Invalid(format!("RU: no input {n}")));
         let mut driven = Vec::new();
@@ -108,6 +114,11 @@ impl RowUnit {
     /// The run.
     pub fn run(&self) -> &Run {
         &self.run
+    }
+
+    /// Step on `threads` threads from now on ([`Run::set_threads`]; results do not depend on it).
+    pub fn set_threads(&mut self, threads: usize) -> Result<()> {
+        self.run.set_threads(threads)
     }
 
     /// The speeds now.
