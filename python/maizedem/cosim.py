@@ -62,6 +62,32 @@ RECORD = {
 }
 
 
+# MaizeDrive + MaizeHeaderRow (the row unit, issue 32 item 3): the drive turns both stalk rollers
+# (`stalk_roller_speed` is in rpm) and carries the left roller's resisting torque (+ = against its
+# spin: the drive's load_torque sign, so no transformation); the right roller's drive is taken as
+# ideal (it follows its input exactly).
+HEADER_ROW_CONNECTIONS = [
+    ("Drive", "roller_speed_rpm", "Plant", "stalk_roller_speed", 1.0),
+    ("Plant", "roller_left_torque", "Drive", "load_torque", 1.0),
+]
+HEADER_ROW_RECORD = {
+    "Drive": RECORD["Drive"],
+    "Plant": ["stalk_roller_speed", "roller_left_torque", "roller_right_torque", "chopper_torque", "ear_force",
+              "ear_speed", "work_roller_left", "kinetic_energy", "potential_energy", "dissipated_energy",
+              "engine_time", "detached", "broken_bonds"],
+}
+# The cheap plant for a short coupled run: the stalk fixed (only shank and ear move), not settled.
+HEADER_ROW_RIGID = {"options": "stalk=rigid", "settle": False}
+
+
+def write_header_row_ssp(path, drive_fmu, header_row_fmu, plant_parameters=HEADER_ROW_RIGID, drive_parameters=None):
+    """Write the SSP archive `path` coupling MaizeDrive with MaizeHeaderRow (no scenario file:
+    the plant is the row unit; its options are parameters); returns its path."""
+    return write_ssp(path, drive_fmu, header_row_fmu, scenario=None,
+                     drive_parameters={"initial_speed": 400.0 / RPM, **(drive_parameters or {})},
+                     plant_parameters=plant_parameters, connections=HEADER_ROW_CONNECTIONS)
+
+
 def _connectors(md):
     """The (name, kind, type) of every input and output of a model description."""
     out = []
@@ -347,12 +373,28 @@ def summary(rec):
     }
 
 
+def header_row_summary(rec):
+    """Figures of a MaizeDrive + MaizeHeaderRow run: speeds, the coupled torque and its work."""
+    return {
+        "roller_speed_min_rpm": float(np.min(rec["Drive.roller_speed_rpm"])),
+        "roller_speed_end_rpm": float(rec["Drive.roller_speed_rpm"][-1]),
+        "plant_roller_speed_end_rpm": float(rec["Plant.stalk_roller_speed"][-1]),
+        "peak_roller_left_torque_Nm": float(np.max(np.abs(rec["Plant.roller_left_torque"]))),
+        "drive_load_work_J": float(rec["Drive.load_work"][-1] - rec["Drive.load_work"][0]),
+        "plant_roller_left_work_J": float(rec["Plant.work_roller_left"][-1] - rec["Plant.work_roller_left"][0]),
+        "plant_engine_time_s": float(rec["Plant.engine_time"][-1]),
+        "wall_s": rec["wall_s"],
+    }
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--stop", type=float, default=0.2, help="simulated time (s)")
     ap.add_argument("--step", type=float, default=5e-4, help="communication step (s)")
     ap.add_argument("--out", default=str(REPO / "out" / "cosim"), help="directory of the SSP, plot and CSV")
     ap.add_argument("--fmu-dir", default=None, help="directory with MaizeDrive.fmu and MaizeLab.fmu (default: build them)")
+    ap.add_argument("--plant", choices=["lab", "header_row"], default="lab",
+                    help="lab: MaizeLab with roller_pinch.toml (default); header_row: MaizeHeaderRow (stalk=rigid, not settled)")
     a = ap.parse_args(argv)
     if a.fmu_dir is None:
         from maizedem import fmu
@@ -360,6 +402,17 @@ def main(argv=None):
     else:
         fmu_dir = pathlib.Path(a.fmu_dir)
     out = pathlib.Path(a.out)
+    if a.plant == "header_row":
+        ssp = write_header_row_ssp(out / "HeaderRowDrive.ssp", fmu_dir / "MaizeDrive.fmu", fmu_dir / "MaizeHeaderRow.fmu")
+        print(f"SSP: {ssp}")
+        rec = run(ssp, a.stop, a.step, record=HEADER_ROW_RECORD)
+        cols = ["t"] + [k for k in rec if k not in ("t", "wall_s")]
+        np.savetxt(out / "cosim_header_row.csv", np.column_stack([rec[c] for c in cols]), delimiter=",",
+                   header=",".join(cols), comments="")
+        print(f"csv: {out / 'cosim_header_row.csv'}")
+        for k, v in header_row_summary(rec).items():
+            print(f"  {k} = {v:.6g}")
+        return
     ssp = write_ssp(out / "RollerDrive.ssp", fmu_dir / "MaizeDrive.fmu", fmu_dir / "MaizeLab.fmu",
                     drive_parameters={"initial_speed": 400.0 / RPM})
     print(f"SSP: {ssp}")

@@ -7,7 +7,9 @@ checked in fmu/header_row/tests/model.rs (settling the rigid plant takes ~0.47 s
 """
 
 import math
+import pathlib
 import shutil
+import sys
 
 import pytest
 from fmpy import extract, read_model_description, simulate_fmu
@@ -16,6 +18,9 @@ from fmpy.validation import validate_fmu
 
 from conftest import Instance
 from fmi_status import DISCARD, ERROR, OK, status_of
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "python"))
+from maizedem import cosim  # noqa: E402
 
 RIGID = {"options": "stalk=rigid", "settle": False}
 WORKS = ["work_roller_left", "work_roller_right", "work_chopper", "work_deck", "work_chains", "work_support"]
@@ -215,3 +220,24 @@ def test_bad_parameters_are_errors_with_the_reason(rmake, rvr):
     inst = rmake()
     assert status_of(inst.setInteger, [rvr["max_substeps"]], [0]) == ERROR
     assert inst.logged("max_substeps = 0 rejected", status=ERROR)
+
+
+def test_coupled_with_maizedrive_through_an_ssp(fmu_paths, tmp_path):
+    """MaizeDrive turning the row unit's stalk rollers (python/maizedem/cosim.py, Jacobi). With
+    stalk=rigid the fixed stalk has no geometry contacts, so the roller torque is 0 and this
+    checks the wiring, not a load: the plant runs at the drive's speed of t_k, the drive holds
+    the plant's torque of t_k, both clocks agree."""
+    from fmpy.ssp.ssd import read_ssd
+
+    ssp = cosim.write_header_row_ssp(tmp_path / "HeaderRowDrive.ssp", fmu_paths["MaizeDrive"], fmu_paths["MaizeHeaderRow"])
+    sys_ = read_ssd(str(ssp)).system  # SSP 1.0 schema
+    assert [e.name for e in sys_.elements] == ["Drive", "Plant"]
+    assert [(c.startConnector, c.endConnector) for c in sys_.connections] == [
+        ("roller_speed_rpm", "stalk_roller_speed"), ("roller_left_torque", "load_torque")]
+    rec = cosim.run(ssp, 5e-3, 5e-4, progress=False, record=cosim.HEADER_ROW_RECORD)
+    assert list(rec["Plant.stalk_roller_speed"]) == list(rec["Drive.roller_speed_rpm"])
+    assert list(rec["Drive.load_torque_applied"][1:]) == list(rec["Plant.roller_left_torque"][:-1])
+    assert rec["Plant.engine_time"] == pytest.approx(rec["t"], abs=1e-12)
+    s = cosim.header_row_summary(rec)
+    assert s["peak_roller_left_torque_Nm"] == 0.0 and s["drive_load_work_J"] == 0.0
+    assert s["roller_speed_end_rpm"] == pytest.approx(400.0, abs=1e-6)
