@@ -23,7 +23,7 @@ use maizedem_fmi2::types::Status;
 use maizedem_lab::experiment::ru::driver::{self, RowUnit};
 use maizedem_lab::experiment::ru;
 
-/// Number of bond-class slots (as MaizeLab; the flexible RU plant has 32 classes after merging).
+/// Number of bond-class slots (as MaizeLab; the coarse RU plant has 28 classes).
 pub const CLASS_SLOTS: usize = 32;
 /// Default bound on sub-steps per communication step (as MaizeLab).
 pub const DEFAULT_MAX_SUBSTEPS: i32 = 10_000_000;
