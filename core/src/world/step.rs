@@ -115,32 +115,34 @@ impl<S: Storage> World<S> {
         let n = self.particles.len();
         let ps = self.particles.as_slice();
         let disp = libm::sqrt(detect::max_displacement_sq(ps, &self.reference_positions[..n]));
-        let pairs_stale = self.lists_stale || disp >= 0.5 * self.skin;
         let mut geo_disp = 0.0f64;
         for b in self.bodies.as_slice() {
             let turn = rotation_vector(&(b.orientation * b.built_orientation.inverse())).norm();
             geo_disp = geo_disp.max((b.position - b.built_position).norm() + turn * b.reach);
         }
-        let walls_stale = self.walls_stale || pairs_stale || disp + geo_disp >= self.skin;
-        if !pairs_stale && !walls_stale {
+        // Pairs hold while every particle moved less than half the skin, the geometry list
+        // while particle and geometry motion together stay under it. Both lists share one
+        // reference of the particles' positions, so they are rebuilt together: a wall-only
+        // rebuild would reset the reference under the pairs, which could then close by more
+        // than the skin between their builds unseen.
+        let stale = self.lists_stale || self.walls_stale || disp >= 0.5 * self.skin || disp + geo_disp >= self.skin;
+        if !stale {
             return Ok(());
         }
         let r_max = ps.iter().fold(0.0f64, |m, p| m.max(p.radius));
-        if pairs_stale {
-            detect::rebuild_pairs(
-                ps,
-                &mut self.grid,
-                self.skin,
-                r_max,
-                self.bonds.as_slice(),
-                &self.bond_order[..self.bonds.len()],
-                self.config.bonded_contacts,
-                &mut self.pairs,
-                &mut self.pairs_scratch,
-            )?;
-            self.pair_rows_stale = true;
-        }
-        if walls_stale && !self.shapes.is_empty() {
+        detect::rebuild_pairs(
+            ps,
+            &mut self.grid,
+            self.skin,
+            r_max,
+            self.bonds.as_slice(),
+            &self.bond_order[..self.bonds.len()],
+            self.config.bonded_contacts,
+            &mut self.pairs,
+            &mut self.pairs_scratch,
+        )?;
+        self.pair_rows_stale = true;
+        if !self.shapes.is_empty() {
             if let Err(e) = detect::rebuild_wall_pairs(
                 ps,
                 self.bodies.as_slice(),
@@ -154,25 +156,25 @@ impl<S: Storage> World<S> {
                 self.lists_stale = true;
                 return Err(e);
             }
-            for b in self.bodies.as_mut_slice() {
+            let shapes = self.shapes.as_slice();
+            for (k, b) in self.bodies.as_mut_slice().iter_mut().enumerate() {
                 b.built_position = b.position;
                 b.built_orientation = b.orientation;
+                // A turn of θ moves a point of the body's surface at q (body frame) by at
+                // most θ|q|: |q| is bounded by the body's own extent (its shapes' bounding
+                // spheres; a plane has none) and, for the points that can matter, by the
+                // farthest particle's reach.
+                let extent = shapes.iter().filter(|s| s.body as usize == k).fold(0.0f64, |m, s| m.max(s.shape.bounding_sphere().map_or(f64::INFINITY, |(c, r)| c.norm() + r)));
                 let far = ps.iter().fold(0.0f64, |m, p| m.max((p.position - b.position).norm()));
-                b.reach = far + r_max + self.skin;
+                b.reach = extent.min(far + r_max + self.skin);
             }
         }
-        if pairs_stale || walls_stale {
-            // Both lists now hold for the current positions: one reference for both.
-            for (r, p) in self.reference_positions.iter_mut().zip(ps) {
-                *r = p.position;
-            }
-            if pairs_stale {
-                self.diagnostics.rebuilds[0] += 1;
-            }
-            self.diagnostics.rebuilds[1] += 1;
+        // Both lists now hold for the current positions: one reference for both.
+        for (r, p) in self.reference_positions.iter_mut().zip(ps) {
+            *r = p.position;
         }
-        // A particle rebuild without a wall rebuild would shift the reference under the
-        // wall list; the condition above rebuilds walls whenever pairs are rebuilt.
+        self.diagnostics.rebuilds[0] += 1;
+        self.diagnostics.rebuilds[1] += 1;
         self.lists_stale = false;
         self.walls_stale = false;
         self.r_max = r_max;
@@ -204,12 +206,12 @@ impl<S: Storage> World<S> {
     /// Stage 2: bond forces.
     fn bond_forces(&mut self, d: &mut Diagnostics) {
         let ps = self.particles.as_mut_slice();
-        let classes = &self.classes;
+        let (classes, kernel) = (&self.classes, self.bond_kernel);
         let mut sums = BondSums::start(&mut self.pending_breaks, &mut self.pending_overflow);
         let mut loads = [BondLoad::EMPTY; LANES];
         for (c, chunk) in self.bonds.as_mut_slice().chunks_mut(LANES).enumerate() {
             let loads = &mut loads[..chunk.len()];
-            bond_loads(chunk, ps, classes, loads);
+            bond_loads(kernel, chunk, ps, classes, loads);
             for (j, (b, l)) in chunk.iter().zip(loads.iter()).enumerate() {
                 if !l.intact {
                     continue;
@@ -553,11 +555,11 @@ pub(super) fn bond_load(b: &mut Bond, ps: &[Particle], classes: &[BondClass]) ->
 }
 
 /// [`bond_load`] of each bond of `bonds` (at most [`LANES`]) into `out`: a full chunk of
-/// intact elastic bonds by the lane kernel (bit-identical, see [`bond::lanes`]), each other
+/// intact elastic bonds by the lane kernel on `kernel`'s registers (bit-identical, see [`bond::lanes`]), each other
 /// bond, and each lane the kernel hands back, alone. Not inlined: one copy of the kernel
 /// serves the one-thread and the threaded step.
 #[inline(never)]
-pub(super) fn bond_loads(bonds: &mut [Bond], ps: &[Particle], classes: &[BondClass], out: &mut [BondLoad]) {
+pub(super) fn bond_loads(kernel: lanes::Kernel, bonds: &mut [Bond], ps: &[Particle], classes: &[BondClass], out: &mut [BondLoad]) {
     debug_assert!(bonds.len() <= LANES && out.len() == bonds.len());
     let mut res = [lanes::Lane::default(); LANES];
     let mut ok = [false; LANES];
@@ -569,6 +571,7 @@ pub(super) fn bond_loads(bonds: &mut [Bond], ps: &[Particle], classes: &[BondCla
         if eligible.contains(&true) {
             let (pa, pb) = (b.each_ref().map(|b| &ps[b.a as usize]), b.each_ref().map(|b| &ps[b.b as usize]));
             ok = lanes::elastic(
+                kernel,
                 b.each_ref(),
                 pa.map(|p| &p.position),
                 pa.map(|p| &p.orientation),
@@ -888,6 +891,16 @@ mod tests {
     /// shortest arc's fallback), broken and plastic bonds among elastic ones.
     #[test]
     fn lane_kernel_is_bit_identical_to_one_bond_path() {
+        use lanes::Kernel;
+        let kernels = [Kernel::Portable, Kernel::Sse2, Kernel::Avx];
+        let supported: heapless::Vec<Kernel, 3> = kernels.into_iter().filter(|k| k.supported()).collect();
+        assert!(supported.contains(&Kernel::best()));
+        for kernel in supported {
+            lane_kernel_matches(kernel);
+        }
+    }
+
+    fn lane_kernel_matches(kernel: lanes::Kernel) {
         let mut rng = Lcg(11);
         let classes = [
             BondClass { tensile_strength: 1e6, shear_strength: 1e6, ..BondClass::elastic(1e9, 0.3) },
@@ -932,23 +945,23 @@ mod tests {
             let want: [BondLoad; 64] = core::array::from_fn(|k| bond_load(&mut want_bonds[k], &ps, &classes));
             let mut got = [BondLoad::EMPTY; 64];
             let split = 1 + round % LANES; // full chunks and tails
-            bond_loads(&mut bonds[..split], &ps, &classes, &mut got[..split]);
+            bond_loads(kernel, &mut bonds[..split], &ps, &classes, &mut got[..split]);
             for (c, o) in bonds[split..n].chunks_mut(LANES).zip(got[split..n].chunks_mut(LANES)) {
-                bond_loads(c, &ps, &classes, o);
+                bond_loads(kernel, c, &ps, &classes, o);
                 if let Ok(c) = <&[Bond; LANES]>::try_from(&*c) {
                     let (pa, pb) = (c.map(|b| &ps[b.a as usize]), c.map(|b| &ps[b.b as usize]));
                     let mut res = [lanes::Lane::default(); LANES];
-                    let ok = lanes::elastic(core::array::from_fn(|l| &c[l]), pa.map(|p| &p.position), pa.map(|p| &p.orientation), pb.map(|p| &p.position), pb.map(|p| &p.orientation), &mut res);
+                    let ok = lanes::elastic(kernel, core::array::from_fn(|l| &c[l]), pa.map(|p| &p.position), pa.map(|p| &p.orientation), pb.map(|p| &p.position), pb.map(|p| &p.orientation), &mut res);
                     lanes_taken += ok.iter().zip(c).filter(|(ok, b)| **ok && b.is_intact() && b.class != 2).count();
                 }
             }
             for k in 0..n {
-                assert_eq!(bits(&got[k]), bits(&want[k]), "round {round} bond {k}: {:?} vs {:?}", got[k], want[k]);
+                assert_eq!(bits(&got[k]), bits(&want[k]), "{kernel:?}, round {round} bond {k}: {:?} vs {:?}", got[k], want[k]);
                 assert_eq!((got[k].intact, got[k].breaks), (want[k].intact, want[k].breaks), "round {round} bond {k}");
                 assert_eq!(bonds[k], want_bonds[k], "round {round} bond {k}");
             }
         }
         // Most lanes went through the kernel (the test is not of the fallback alone).
-        assert!(lanes_taken > 7000, "{lanes_taken}");
+        assert!(lanes_taken > 7000, "{kernel:?}: {lanes_taken}");
     }
 }
