@@ -42,6 +42,25 @@ fn replay_state() {
     replay("state", state::run);
 }
 
+/// `MAIZEDEM_FUZZ_INPUT=<target>:<file>` runs one file (a libFuzzer artifact, say) through
+/// its target's body on stable, with a normal backtrace.
+#[test]
+fn input_from_env() {
+    let Some(v) = std::env::var_os("MAIZEDEM_FUZZ_INPUT") else { return };
+    let v = v.to_string_lossy().into_owned();
+    let (target, file) = v.split_once(':').expect("MAIZEDEM_FUZZ_INPUT=<target>:<file>");
+    let data = std::fs::read(file).unwrap();
+    let body: fn(&[u8]) = match target {
+        "scenario" => scenario::run,
+        "overrides" => overrides::run,
+        "capi" => capi::run,
+        "fmi2" => fmi2::run,
+        "state" => state::run,
+        t => panic!("unknown target {t}"),
+    };
+    body(&data);
+}
+
 // ------------------------------------------------------------------ seeds
 
 fn write(target: &str, name: &str, data: &[u8]) {
@@ -79,7 +98,7 @@ fn seeds() {
         write("scenario", &format!("catalogue_{i}"), format!("C{name}").as_bytes());
     }
     for (i, e) in maizedem_lab::experiment::names().enumerate() {
-        write("scenario", &format!("experiment_{i}"), format!("C{e}?internode=4&resolution=coarse&seed=1").as_bytes());
+        write("scenario", &format!("experiment_{i}"), format!("C{e}?internode=4&resolution=coarse&seed=1{}", if e == "DC" { "&length=50" } else { "" }).as_bytes());
     }
 
     // overrides: three real parameters of each built-in, and the grammar's corners.

@@ -138,14 +138,24 @@ impl<S: Storage> World<S> {
             state::get_header(&mut dry)?;
             state::get_u64(&mut dry)?;
             state::get_u64(&mut dry)?;
-            for _ in 0..self.particles.len() {
-                Particle::get(&mut dry)?;
+            // Every index a step follows must point inside this world (a snapshot's
+            // checksum is no proof: the bytes may have been made to pass it).
+            let (n_particles, n_clumps, n_materials) = (self.particles.len(), self.clumps.len(), self.materials.len());
+            for _ in 0..n_particles {
+                let p = Particle::get(&mut dry)?;
+                let member = p.motion == crate::body::Motion::ClumpMember;
+                if p.material as usize >= n_materials || member != (p.clump != crate::body::NONE) || (member && p.clump as usize >= n_clumps) {
+                    return Err(Error::BufferMismatch { what: "snapshot particle refers to a missing material or clump" });
+                }
             }
-            for _ in 0..self.particles.len() {
+            for _ in 0..n_particles {
                 <Vec3 as Snap>::get(&mut dry)?;
             }
-            for _ in 0..self.clumps.len() {
-                Clump::get(&mut dry)?;
+            for _ in 0..n_clumps {
+                let c = Clump::get(&mut dry)?;
+                if c.first_member as usize + c.member_count as usize > n_particles {
+                    return Err(Error::BufferMismatch { what: "snapshot clump refers to missing members" });
+                }
             }
             for _ in 0..self.bonds.len() {
                 let b = Bond::get(&mut dry)?;
@@ -155,7 +165,7 @@ impl<S: Storage> World<S> {
             }
             for _ in 0..n_pairs {
                 let p = Pair::get(&mut dry)?;
-                if p.j as usize >= self.particles.len() {
+                if p.i >= p.j || p.j as usize >= self.particles.len() {
                     return Err(Error::BufferMismatch { what: "snapshot pair refers to a missing particle" });
                 }
             }
@@ -166,7 +176,9 @@ impl<S: Storage> World<S> {
                 }
             }
             for _ in 0..self.bodies.len() {
-                GeometryBody::get(&mut dry)?;
+                if GeometryBody::get(&mut dry)?.material as usize >= n_materials {
+                    return Err(Error::BufferMismatch { what: "snapshot geometry body refers to a missing material" });
+                }
             }
             Diagnostics::get(&mut dry)?;
             for _ in 0..3 {

@@ -91,6 +91,11 @@ fn chain_positions(c: &ChainDef) -> impl Iterator<Item = Vec3> + '_ {
     (0..c.count).map(move |k| Vec3::from(c.start) + dir * (c.spacing * k as f64))
 }
 
+/// A sum of counts that stops at `usize::MAX` instead of wrapping.
+fn sum(counts: impl IntoIterator<Item = usize>) -> usize {
+    counts.into_iter().fold(0, usize::saturating_add)
+}
+
 fn shape_count(g: &GeometryDef) -> usize {
     g.shapes.iter().map(|s| if let ShapeDef::Mesh { triangles, .. } = s { triangles.len() } else { 1 }).sum()
 }
@@ -105,17 +110,19 @@ fn shape_count(g: &GeometryDef) -> usize {
 /// gets an error, never an abort of the host process.
 pub(super) fn build(s: &Scenario, memory_budget: usize) -> Result<Built> {
     let f = s.file();
-    let particles: usize = f.spheres.len() + f.chains.iter().map(|c| c.count).sum::<usize>() + f.clumps.iter().map(|c| c.spheres.len()).sum::<usize>();
-    let explicit_bonds = f.bonds.explicit.len() + f.chains.iter().filter(|c| c.bond_class.is_some()).map(|c| c.count.saturating_sub(1)).sum::<usize>();
-    let formed_guess = if f.bonds.form.is_some() { 6 * particles } else { 0 };
+    // Saturating: the counts come from the file, and a sum that wrapped would pass the
+    // memory check with a small capacity (a saturated one fails it).
+    let particles = sum([f.spheres.len(), sum(f.chains.iter().map(|c| c.count)), sum(f.clumps.iter().map(|c| c.spheres.len()))]);
+    let explicit_bonds = f.bonds.explicit.len().saturating_add(sum(f.chains.iter().filter(|c| c.bond_class.is_some()).map(|c| c.count.saturating_sub(1))));
+    let formed_guess = if f.bonds.form.is_some() { particles.saturating_mul(6) } else { 0 };
     let mut cap = Capacity {
         particles,
         clumps: f.clumps.len(),
-        bonds: f.capacity.bonds.unwrap_or(explicit_bonds + formed_guess).max(1),
-        contacts: f.capacity.contacts.unwrap_or(16 * particles + 64),
-        geometry_contacts: f.capacity.geometry_contacts.unwrap_or(8 * particles + 64),
+        bonds: f.capacity.bonds.unwrap_or(explicit_bonds.saturating_add(formed_guess)).max(1),
+        contacts: f.capacity.contacts.unwrap_or(particles.saturating_mul(16).saturating_add(64)),
+        geometry_contacts: f.capacity.geometry_contacts.unwrap_or(particles.saturating_mul(8).saturating_add(64)),
         geometry_bodies: f.geometry.len(),
-        shapes: f.geometry.iter().map(shape_count).sum(),
+        shapes: sum(f.geometry.iter().map(shape_count)),
     };
     cap.check_memory(memory_budget)?;
     match build_with(s, &cap) {
