@@ -2,8 +2,9 @@
 //! made to match but whose indices point outside the world must be refused by
 //! `World::load_state`. Before the fix it loaded, and the next step panicked with an index
 //! out of bounds (`stability_limit`: `materials[p.material]`; the clump contact stiffness:
-//! `props[..][body.material]`, `clumps[p.clump]`), which through the C ABI is
-//! MAIZEDEM_ERROR_INTERNAL and through the FMU fmi2Fatal.
+//! `props[..][body.material]`, `clumps[p.clump]`) or, with break counts above the number of
+//! bonds, an overflow of the u32 counter at the next break; through the C ABI that is
+//! MAIZEDEM_ERROR_INTERNAL, through the FMU fmi2Fatal.
 
 mod common;
 
@@ -33,6 +34,11 @@ const MATERIAL_OF_0: usize = PARTICLES + 256;
 const MOTION_OF_0: usize = MATERIAL_OF_0 + 4;
 const CLUMP_OF_0: usize = MOTION_OF_0 + 4;
 const BODY_MATERIAL: usize = PARTICLES + 2 * PARTICLE + 2 * 24 + 224;
+// Then the diagnostics: 6 f64, the step (u64), 6 u32 counts, the broken counts per class
+// (MAX_BOND_CLASSES u32) and per mode (3 u32), the rebuilds (2 u64).
+const DIAGNOSTICS: usize = BODY_MATERIAL + 4;
+const STEP: usize = DIAGNOSTICS + 48;
+const BROKEN_PER_MODE: usize = STEP + 8 + 24 + 4 * maizedem_core::bond::MAX_BOND_CLASSES;
 
 fn u32_at(b: &[u8], at: usize) -> u32 {
     u32::from_le_bytes(b[at..at + 4].try_into().unwrap())
@@ -60,12 +66,18 @@ fn forged_snapshots_with_indices_outside_the_world_are_refused() {
     assert_eq!(u32_at(&snap, CLUMP_OF_0), NONE, "clump of particle 0");
     assert_eq!(u32_at(&snap, BODY_MATERIAL), 0, "material of the floor");
     let before = w.state_hash();
+    assert_eq!(u32_at(&snap, STEP), 0, "step count (low word)");
+    assert_eq!(u32_at(&snap, BROKEN_PER_MODE), 0, "bonds broken in tension");
     for (what, at, value) in [
         ("particle material 7 of 1", MATERIAL_OF_0, 7),
         ("particle material 65535 of 1", MATERIAL_OF_0, 0xffff),
         ("a clump member with no clump", MOTION_OF_0, 3),
         ("a free particle in clump 0 of none", CLUMP_OF_0, 0),
         ("geometry material 1 of 1", BODY_MATERIAL, 1),
+        // A break count above the bonds: the next break overflowed the u32 (fuzz target
+        // `state`: "attempt to add with overflow" in break_bond).
+        ("1 bond broken in tension of 0 bonds", BROKEN_PER_MODE, 1),
+        ("step 2^63 (high word)", STEP + 4, 0x8000_0000),
     ] {
         let bad = forged(&snap, at, value);
         let r = w.load_state(&bad);

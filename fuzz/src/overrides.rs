@@ -3,12 +3,16 @@
 //! lab/src/scenario/params.rs.
 //!
 //! Input: one byte picks the base scenario (a built-in), the rest is override text. Checks:
-//! parsing answers with a `LabError::Parse` or a list; applying the list (the seed, dt and
-//! overrides through `RunSpec::scenario`) answers with an error or a valid scenario, which
+//! parsing answers with a `LabError::Parse` or a list; applying the list in order with
+//! `Scenario::set_parameter` (as `RunSpec::scenario` does, on the built-in parsed once per
+//! process) answers with an error or a valid scenario, which
 //! builds or fails within [`MEMORY_BUDGET`](crate::MEMORY_BUDGET); every accepted override
 //! reads back as the value set.
 
-use maizedem_lab::{Run, RunSpec};
+use std::collections::BTreeMap;
+use std::sync::Mutex;
+
+use maizedem_lab::{catalogue, Run, RunSpec, Scenario};
 
 use crate::{builtins, Bytes, MEMORY_BUDGET};
 
@@ -22,8 +26,14 @@ pub fn run(data: &[u8]) {
     for (name, _) in &list {
         assert!(!name.is_empty() && name.trim() == name && !name.contains(['=', ';', '\n']), "parsed name {name:?}");
     }
-    let spec = RunSpec { overrides: list.clone(), ..RunSpec::named(base) };
-    let Ok(s) = spec.scenario() else { return };
+    // What RunSpec::scenario does after loading (seed and dt unset): the overrides in
+    // order, on the base scenario parsed once per process.
+    let mut s = base_scenario(base);
+    for (name, value) in &list {
+        if s.set_parameter(name, *value).is_err() {
+            return;
+        }
+    }
     // The last accepted value of each name is what the scenario now reports.
     let params = s.parameters();
     if let Some((name, value)) = list.last() {
@@ -32,4 +42,11 @@ pub fn run(data: &[u8]) {
         }
     }
     let _ = Run::build_within(&s, MEMORY_BUDGET);
+}
+
+/// Built-in `name`, parsed once per process.
+fn base_scenario(name: &'static str) -> Scenario {
+    static PARSED: Mutex<BTreeMap<&'static str, Scenario>> = Mutex::new(BTreeMap::new());
+    let mut m = PARSED.lock().unwrap_or_else(|e| e.into_inner());
+    m.entry(name).or_insert_with(|| catalogue::load(name).expect("a built-in parses")).clone()
 }

@@ -3,12 +3,13 @@
 //! Input: `C` then a catalogue string (a built-in name or an experiment with options,
 //! `SC?internode=4&resolution=coarse`), or else the whole input as scenario TOML text.
 //!
-//! Experiments: the options always go through `Options::parse`; the experiment's scenario
-//! builder runs only where one build fits the 1 s timeout under AddressSanitizer
-//! ([`cheap_experiment`]): EC, and SC and DC at `resolution=coarse` with a numeric DC length.
-//! The others cost 0.25–1.1 s each on the stable toolchain without sanitizer (LC, TB, CB, ED
-//! at coarse; SC, DC at thesis: 0.45 s) by design (the plant builder), and are covered by
-//! lab's own tests.
+//! Experiments: the options always go through `Options::parse`. Under the fuzzer (`cfg
+//! fuzzing`, set by cargo-fuzz) the experiment's scenario builder does not run: one build
+//! takes 3.7 s (EC) to 6.3 s (SC) under AddressSanitizer with comparison tracing (the ear's
+//! and stalk's mass properties, `union_mass_properties`, are float loops that the tracing
+//! slows most), far past the 1 s timeout, by design of the plant builder and not a hang.
+//! The stable replay (`cargo test`) builds them in full.
+//!
 //! Checks: parsing, validation and building answer with a `LabError`, never a panic; a
 //! parsed scenario's TOML (`Scenario::to_toml`) reads back and writes the same text again;
 //! the build stays inside [`MEMORY_BUDGET`](crate::MEMORY_BUDGET) (a legal but huge world is
@@ -30,8 +31,7 @@ pub fn run(data: &[u8]) {
             if catalogue::builtin_names().any(|n| n == name) {
                 catalogue::load(name)
             } else if experiment::names().any(|n| n == base) {
-                let Ok(o) = Options::parse(query) else { return };
-                if !cheap_experiment(base, &o) {
+                if Options::parse(query).is_err() || cfg!(fuzzing) {
                     return;
                 }
                 catalogue::load(name)
@@ -60,14 +60,3 @@ pub fn run(data: &[u8]) {
     }
 }
 
-/// Whether experiment `name` with options `o` builds its scenario file in well under the
-/// fuzzer's 1 s timeout (see the module doc for the measured costs).
-pub fn cheap_experiment(name: &str, o: &Options) -> bool {
-    let coarse = o.resolution == maizedem_lab::plant::Resolution::Coarse;
-    match name {
-        "EC" => true,
-        "SC" => coarse,
-        "DC" => coarse && o.extra.get("length").is_some_and(|l| l != "full"),
-        _ => false,
-    }
-}

@@ -15,7 +15,7 @@
 //! panic (they may stop with an error: the loaded values may be wild but finite); the
 //! world's own pristine snapshot loads back afterwards.
 
-use std::cell::RefCell;
+use std::sync::Mutex;
 use std::ffi::CString;
 use std::ptr::null_mut;
 
@@ -124,10 +124,29 @@ struct Fmu {
     pristine: FmuState,
 }
 
-thread_local! {
-    static LAB: RefCell<Vec<Option<Lab>>> = const { RefCell::new(Vec::new()) };
-    static FFI: RefCell<Vec<Option<Ffi>>> = const { RefCell::new(Vec::new()) };
-    static FMU: RefCell<Vec<Option<Fmu>>> = const { RefCell::new(Vec::new()) };
+/// The worlds the snapshots load into, one per door and built-in, made on first use and kept
+/// for the process (in statics, where the leak checker sees them).
+struct Doors {
+    lab: Vec<Option<Lab>>,
+    ffi: Vec<Option<Ffi>>,
+    fmu: Vec<Option<Fmu>>,
+}
+
+// SAFETY: the raw handles are used only under the mutex, by one thread at a time.
+unsafe impl Send for Doors {}
+
+static DOORS: Mutex<Doors> = Mutex::new(Doors { lab: Vec::new(), ffi: Vec::new(), fmu: Vec::new() });
+
+fn doors() -> std::sync::MutexGuard<'static, Doors> {
+    DOORS.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// Slot `k` of `v`, grown to hold it.
+fn slot<T>(v: &mut Vec<Option<T>>, k: usize) -> &mut Option<T> {
+    if v.len() <= k {
+        v.resize_with(k + 1, || None);
+    }
+    &mut v[k]
 }
 
 /// A run of built-in `name` after `steps` sub-steps (what the corpus snapshots are of).
@@ -140,8 +159,8 @@ pub fn stepped_run(name: &str, steps: u64) -> Run {
 
 /// An initialised FMU instance of built-in `name` (stepComplete, after one step of 2 dt).
 pub unsafe fn fmu_instance(name: &str) -> Component {
-    let cb = Box::leak(Box::new(fmi2::callbacks(true)));
-    let c = fmi2::instantiate(cb, false);
+    // fmi2Instantiate copies the callbacks.
+    let c = fmi2::instantiate(&fmi2::callbacks(true), false);
     let s = CString::new(name).unwrap();
     let p = [s.as_ptr()];
     assert_eq!(fmi2SetString(c, [0u32].as_ptr(), 1, p.as_ptr()), Status::Ok);
@@ -177,11 +196,9 @@ fn lab_door(k: usize, name: &str, bytes: &mut [u8], repair: bool) {
     if repair {
         seal_run(bytes);
     }
-    LAB.with(|cell| {
-        let mut v = cell.borrow_mut();
-        let len = v.len().max(k + 1);
-        v.resize_with(len, || None);
-        let lab = v[k].get_or_insert_with(|| {
+    {
+        let mut d = doors();
+        let lab = slot(&mut d.lab, k).get_or_insert_with(|| {
             let run = stepped_run(name, 0);
             let mut pristine = vec![0; run.state_size()];
             let n = run.save_state(&mut pristine).unwrap();
@@ -192,18 +209,16 @@ fn lab_door(k: usize, name: &str, bytes: &mut [u8], repair: bool) {
             let _ = lab.run.step(STEPS);
             lab.run.load_state(&lab.pristine).expect("the pristine snapshot loads back");
         }
-    });
+    }
 }
 
 unsafe fn ffi_door(k: usize, name: &str, bytes: &mut [u8], repair: bool) {
     if repair {
         seal_run(bytes);
     }
-    FFI.with(|cell| {
-        let mut v = cell.borrow_mut();
-        let len = v.len().max(k + 1);
-        v.resize_with(len, || None);
-        let f = v[k].get_or_insert_with(|| {
+    {
+        let mut d = doors();
+        let f = slot(&mut d.ffi, k).get_or_insert_with(|| {
             assert_eq!(maizedem_set_memory_budget(MEMORY_BUDGET as u64), MaizedemStatus::MAIZEDEM_OK);
             let mut w = null_mut();
             let n = CString::new(name).unwrap();
@@ -224,7 +239,7 @@ unsafe fn ffi_door(k: usize, name: &str, bytes: &mut [u8], repair: bool) {
             let s = maizedem_world_load_state(f.world, f.pristine.as_ptr(), f.pristine.len());
             assert_eq!(s, MaizedemStatus::MAIZEDEM_OK, "the pristine snapshot loads back");
         }
-    });
+    }
 }
 
 unsafe fn fmu_door(k: usize, name: &str, bytes: &mut [u8], repair: bool) {
@@ -237,11 +252,9 @@ unsafe fn fmu_door(k: usize, name: &str, bytes: &mut [u8], repair: bool) {
         }
         seal_fmu(bytes);
     }
-    FMU.with(|cell| {
-        let mut v = cell.borrow_mut();
-        let len = v.len().max(k + 1);
-        v.resize_with(len, || None);
-        let f = v[k].get_or_insert_with(|| {
+    {
+        let mut d = doors();
+        let f = slot(&mut d.fmu, k).get_or_insert_with(|| {
             let c = fmu_instance(name);
             let mut pristine = null_mut();
             assert_eq!(fmi2GetFMUstate(c, &mut pristine), Status::Ok);
@@ -267,5 +280,5 @@ unsafe fn fmu_door(k: usize, name: &str, bytes: &mut [u8], repair: bool) {
         }
         assert!(fmi2FreeFMUstate(f.c, &mut s) != Status::Fatal);
         assert_eq!(fmi2SetFMUstate(f.c, f.pristine), Status::Ok, "the pristine state loads back");
-    });
+    }
 }

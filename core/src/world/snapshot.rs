@@ -180,7 +180,13 @@ impl<S: Storage> World<S> {
                     return Err(Error::BufferMismatch { what: "snapshot geometry body refers to a missing material" });
                 }
             }
-            Diagnostics::get(&mut dry)?;
+            // Counters a step adds to: each bond breaks once (so a per-class or per-mode
+            // count is at most the bonds), and no run reaches 2^63 steps or rebuilds.
+            let d = Diagnostics::get(&mut dry)?;
+            let n_bonds = self.bonds.len() as u64;
+            if d.broken_per_class.iter().chain(&d.broken_per_mode).any(|&c| c as u64 > n_bonds) || d.step >= 1 << 63 || d.rebuilds.iter().any(|&r| r >= 1 << 63) {
+                return Err(Error::BufferMismatch { what: "snapshot diagnostics counts are out of range" });
+            }
             for _ in 0..3 {
                 state::get_u64(&mut dry)?;
             }
