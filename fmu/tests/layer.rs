@@ -6,7 +6,7 @@ use std::ffi::{c_char, c_void, CStr, CString};
 use std::sync::Mutex;
 
 use maizedem_fmu::fmi2::spec::Model;
-use maizedem_fmu::fmi2::types::{CallbackFunctions, CallbackLogger, Component, FmuState, FmuType, Status, StatusKind, CO_SIMULATION, FALSE, TRUE};
+use maizedem_fmu::fmi2::types::{CallbackFunctions, Component, FmuState, FmuType, Status, StatusKind, CO_SIMULATION, FALSE, TRUE};
 use maizedem_fmu::fmi2::xml;
 use maizedem_fmu::*;
 
@@ -19,9 +19,7 @@ unsafe extern "C" fn logger(_env: *mut c_void, _name: *const c_char, status: Sta
 }
 
 fn callbacks() -> CallbackFunctions {
-    let f: unsafe extern "C" fn(*mut c_void, *const c_char, Status, *const c_char, *const c_char) = logger;
-    let cb: CallbackLogger = Some(unsafe { std::mem::transmute::<unsafe extern "C" fn(*mut c_void, *const c_char, Status, *const c_char, *const c_char), unsafe extern "C" fn(*mut c_void, *const c_char, Status, *const c_char, *const c_char, ...)>(f) });
-    CallbackFunctions { logger: cb, allocate_memory: None, free_memory: None, step_finished: None, component_environment: std::ptr::null_mut() }
+    CallbackFunctions::with_logger(logger)
 }
 
 fn logged(words: &[&str]) -> bool {

@@ -14,7 +14,7 @@ use std::ffi::{c_char, c_void, CString};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use maizedem_fmu::fmi2::spec::Model;
-use maizedem_fmu::fmi2::types::{Byte, CallbackFunctions, CallbackLogger, Status, CO_SIMULATION, FALSE, TRUE};
+use maizedem_fmu::fmi2::types::{Byte, CallbackFunctions, Status, CO_SIMULATION, FALSE, TRUE};
 use maizedem_fmu::*;
 
 struct Counting;
@@ -76,10 +76,7 @@ unsafe extern "C" fn logger(_env: *mut c_void, _name: *const c_char, _status: St
 }
 
 fn callbacks() -> CallbackFunctions {
-    let f: unsafe extern "C" fn(*mut c_void, *const c_char, Status, *const c_char, *const c_char) = logger;
-    // SAFETY: the FMU calls the logger with exactly these five arguments and no varargs.
-    let cb: CallbackLogger = Some(unsafe { std::mem::transmute::<unsafe extern "C" fn(*mut c_void, *const c_char, Status, *const c_char, *const c_char), unsafe extern "C" fn(*mut c_void, *const c_char, Status, *const c_char, *const c_char, ...)>(f) });
-    CallbackFunctions { logger: cb, allocate_memory: None, free_memory: None, step_finished: None, component_environment: std::ptr::null_mut() }
+    CallbackFunctions::with_logger(logger)
 }
 
 fn run(scenario: &str, logging_on: bool, steps: usize, vtk_off_explicitly: bool) {

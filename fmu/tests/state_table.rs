@@ -23,9 +23,7 @@ unsafe extern "C" fn logger(_env: *mut c_void, name: *const c_char, status: Stat
 }
 
 fn callbacks() -> CallbackFunctions {
-    let f: unsafe extern "C" fn(*mut c_void, *const c_char, Status, *const c_char, *const c_char) = logger;
-    let cb: CallbackLogger = Some(unsafe { std::mem::transmute::<unsafe extern "C" fn(*mut c_void, *const c_char, Status, *const c_char, *const c_char), unsafe extern "C" fn(*mut c_void, *const c_char, Status, *const c_char, *const c_char, ...)>(f) });
-    CallbackFunctions { logger: cb, allocate_memory: None, free_memory: None, step_finished: None, component_environment: std::ptr::null_mut() }
+    CallbackFunctions::with_logger(logger)
 }
 
 /// (function, row) of the [functions] table.

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
 use maizedem_fmu::fmi2::spec::Model;
-use maizedem_fmu::fmi2::types::{CallbackFunctions, CallbackLogger, Component, Status, CO_SIMULATION, FALSE, TRUE};
+use maizedem_fmu::fmi2::types::{CallbackFunctions, Component, Status, CO_SIMULATION, FALSE, TRUE};
 use maizedem_fmu::*;
 
 static MESSAGES: Mutex<Vec<(i32, String)>> = Mutex::new(Vec::new());
@@ -20,9 +20,7 @@ unsafe extern "C" fn logger(_env: *mut c_void, _name: *const c_char, status: Sta
 }
 
 fn callbacks() -> CallbackFunctions {
-    let f: unsafe extern "C" fn(*mut c_void, *const c_char, Status, *const c_char, *const c_char) = logger;
-    let cb: CallbackLogger = Some(unsafe { std::mem::transmute::<unsafe extern "C" fn(*mut c_void, *const c_char, Status, *const c_char, *const c_char), unsafe extern "C" fn(*mut c_void, *const c_char, Status, *const c_char, *const c_char, ...)>(f) });
-    CallbackFunctions { logger: cb, allocate_memory: None, free_memory: None, step_finished: None, component_environment: std::ptr::null_mut() }
+    CallbackFunctions::with_logger(logger)
 }
 
 fn logged(status: Status, words: &[&str]) -> bool {

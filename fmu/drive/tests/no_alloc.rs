@@ -8,7 +8,7 @@ use std::ffi::{c_char, c_void, CString};
 
 use maizedem_fmi2::api;
 use maizedem_fmi2::spec::Model;
-use maizedem_fmi2::types::{CallbackFunctions, CallbackLogger, Status, CO_SIMULATION, FALSE, TRUE};
+use maizedem_fmi2::types::{CallbackFunctions, Status, CO_SIMULATION, FALSE, TRUE};
 use maizedem_fmu_drive::MaizeDrive;
 
 struct Counting;
@@ -54,15 +54,7 @@ fn allocations(f: impl FnOnce()) -> usize {
 unsafe extern "C" fn logger(_env: *mut c_void, _name: *const c_char, _status: Status, _cat: *const c_char, _msg: *const c_char) {}
 
 fn callbacks() -> CallbackFunctions {
-    let f: unsafe extern "C" fn(*mut c_void, *const c_char, Status, *const c_char, *const c_char) = logger;
-    // SAFETY: the layer calls the logger with exactly these five arguments and no varargs.
-    let cb: CallbackLogger = Some(unsafe {
-        std::mem::transmute::<
-            unsafe extern "C" fn(*mut c_void, *const c_char, Status, *const c_char, *const c_char),
-            unsafe extern "C" fn(*mut c_void, *const c_char, Status, *const c_char, *const c_char, ...),
-        >(f)
-    });
-    CallbackFunctions { logger: cb, allocate_memory: None, free_memory: None, step_finished: None, component_environment: std::ptr::null_mut() }
+    CallbackFunctions::with_logger(logger)
 }
 
 #[test]

@@ -121,6 +121,22 @@ pub struct CallbackFunctions {
     pub component_environment: ComponentEnvironment,
 }
 
+/// A logger that takes the five named arguments of `fmi2CallbackLogger` and no variadic ones.
+pub type PlainLogger = unsafe extern "C" fn(ComponentEnvironment, FmiString, Status, FmiString, FmiString);
+
+impl CallbackFunctions {
+    /// Callbacks with only `logger` (no memory functions: the FMUs never call them), for Rust
+    /// importers and tests.
+    pub fn with_logger(logger: PlainLogger) -> CallbackFunctions {
+        type Variadic = unsafe extern "C" fn(ComponentEnvironment, FmiString, Status, FmiString, FmiString, ...);
+        // SAFETY: the layer formats its messages itself and passes no variadic arguments (a `%`
+        // is escaped), and on the C ABI of x86-64 and aarch64 a callee that reads only its
+        // named arguments is called as the variadic type says.
+        let logger = unsafe { core::mem::transmute::<PlainLogger, Variadic>(logger) };
+        CallbackFunctions { logger: Some(logger), allocate_memory: None, free_memory: None, step_finished: None, component_environment: core::ptr::null_mut() }
+    }
+}
+
 /// `fmi2EventInfo` (Model Exchange only; declared for the signature of fmi2NewDiscreteStates).
 #[repr(C)]
 #[derive(Clone, Copy, Debug)]

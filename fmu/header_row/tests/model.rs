@@ -8,7 +8,7 @@ use std::sync::Mutex;
 
 use maizedem_fmi2::api;
 use maizedem_fmi2::spec::Model;
-use maizedem_fmi2::types::{CallbackFunctions, CallbackLogger, Component, Status, CO_SIMULATION, FALSE, TRUE};
+use maizedem_fmi2::types::{CallbackFunctions, Component, Status, CO_SIMULATION, FALSE, TRUE};
 use maizedem_fmu_header_row::model::{self, INPUTS, INT_OUTPUTS, REAL_OUTPUTS};
 use maizedem_fmu_header_row::MaizeHeaderRow as M;
 use maizedem_lab::experiment::ru::driver::{self, RowUnit};
@@ -21,15 +21,7 @@ unsafe extern "C" fn logger(_env: *mut c_void, _name: *const c_char, _status: St
 }
 
 fn callbacks() -> CallbackFunctions {
-    let f: unsafe extern "C" fn(*mut c_void, *const c_char, Status, *const c_char, *const c_char) = logger;
-    // SAFETY: the layer calls the logger with exactly these five arguments and no varargs.
-    let cb: CallbackLogger = Some(unsafe {
-        std::mem::transmute::<
-            unsafe extern "C" fn(*mut c_void, *const c_char, Status, *const c_char, *const c_char),
-            unsafe extern "C" fn(*mut c_void, *const c_char, Status, *const c_char, *const c_char, ...),
-        >(f)
-    });
-    CallbackFunctions { logger: cb, allocate_memory: None, free_memory: None, step_finished: None, component_environment: std::ptr::null_mut() }
+    CallbackFunctions::with_logger(logger)
 }
 
 fn logged(words: &[&str]) -> bool {

@@ -96,8 +96,8 @@
 
 use super::common::{apparatus, number, probe, quasi_static_probe, Options};
 use crate::error::{LabError, Result};
-use crate::plant::{hang, segment, BondKind, Ear, Layout, ParameterSet, Shank, ShankSite};
-use crate::scenario::{BondsDef, ClumpDef, FormRule, GeometryDef, Meta, MotionDef, Numerics, OutputDef, ScenarioFile, ShapeDef, SphereDef};
+use crate::plant::{hang, segment, BondKind, Ear, Layout, ParameterSet, Shank, ShankSite, StalkSegment};
+use crate::scenario::{BondClassDef, BondsDef, ClumpDef, FormRule, GeometryDef, InteractionDef, MaterialDef, Meta, MotionDef, Numerics, OutputDef, ScenarioFile, ShapeDef, SphereDef};
 
 /// Default loading-rate factor (deck speed 600 mm/min × rate) of `stalk=rigid` (the
 /// default): 0.03 m/s, 1.37 M steps over the 250 mm stroke; the plates' first impact on the
@@ -118,6 +118,50 @@ pub const TYPE_SHANK: u16 = 202;
 pub const TYPE_SHANK_TIP: u16 = 210;
 /// Type id of the ear clump.
 pub const TYPE_EAR: u16 = 220;
+
+/// What a stalk segment carrying the shank and the ear on IN-6 adds (ED; the row unit RU too).
+pub(super) struct ShankAndEar {
+    /// The segment's materials without polyethylene, then the shank's and the ear's.
+    pub(super) materials: Vec<MaterialDef>,
+    /// Their interactions.
+    pub(super) interactions: Vec<InteractionDef>,
+    /// The segment's classes, then stalk–shank, shank and shank–ear of IN-6.
+    pub(super) bond_classes: Vec<BondClassDef>,
+    /// The segment's rules (none for a rigid stalk: a fixed, unbonded body, whose bonds would
+    /// carry no load), then shank tip–ear and shank base–IN-6 skin.
+    pub(super) rules: Vec<FormRule>,
+    /// The shank's chain of bonds between consecutive spheres.
+    pub(super) explicit: Vec<(String, String, String)>,
+}
+
+/// [`ShankAndEar`] of segment `seg` (its polyethylene removed) with `shank_spheres` shank
+/// spheres named by `name` (1-based).
+pub(super) fn shank_and_ear(
+    set: &ParameterSet,
+    seg: &mut StalkSegment,
+    shank_mat: &MaterialDef,
+    ear_mat: &MaterialDef,
+    rigid: bool,
+    shank_spheres: usize,
+    name: impl Fn(usize) -> String,
+) -> Result<ShankAndEar> {
+    seg.materials.retain(|m| m.name != "polyethylene");
+    let mut materials = seg.materials.clone();
+    materials.push(shank_mat.clone());
+    materials.push(ear_mat.clone());
+    let interactions = set.interactions_for(&materials)?;
+    let mut bond_classes = seg.bond_classes.clone();
+    for k in [BondKind::StalkShank, BondKind::Shank, BondKind::ShankEar] {
+        bond_classes.push(set.bond_class(k, 6)?);
+    }
+    let mut rules = if rigid { Vec::new() } else { seg.rules.clone() };
+    rules.push(FormRule { types: [TYPE_SHANK_TIP, TYPE_EAR], class: BondKind::ShankEar.class_name(6) });
+    for k in [1, 2] {
+        rules.push(FormRule { types: [TYPE_SHANK_BASE, crate::plant::type_id(6, k)], class: BondKind::StalkShank.class_name(6) });
+    }
+    let explicit = (1..shank_spheres).map(|k| (name(k), name(k + 1), BondKind::Shank.class_name(6))).collect();
+    Ok(ShankAndEar { materials, interactions, bond_classes, rules, explicit })
+}
 
 /// Verlet skin of `stalk=rigid` (m).
 const RIGID_SKIN: f64 = 5e-3;
@@ -238,23 +282,7 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
     }
     let stalk_count = spheres.len() - shank.centres.len();
 
-    // Materials, interactions, classes, rules.
-    seg.materials.retain(|m| m.name != "polyethylene");
-    let mut materials = seg.materials.clone();
-    materials.push(shank_mat.clone());
-    materials.push(ear_mat.clone());
-    let interactions = set.interactions_for(&materials)?;
-    let mut bond_classes = seg.bond_classes.clone();
-    for k in [BondKind::StalkShank, BondKind::Shank, BondKind::ShankEar] {
-        bond_classes.push(set.bond_class(k, 6)?);
-    }
-    // Rigid: the stalk is a fixed, unbonded body (its bonds would carry no load).
-    let mut rules = if rigid { Vec::new() } else { seg.rules.clone() };
-    rules.push(FormRule { types: [TYPE_SHANK_TIP, TYPE_EAR], class: BondKind::ShankEar.class_name(6) });
-    for k in [1, 2] {
-        rules.push(FormRule { types: [TYPE_SHANK_BASE, crate::plant::type_id(6, k)], class: BondKind::StalkShank.class_name(6) });
-    }
-    let explicit: Vec<(String, String, String)> = (1..shank.centres.len()).map(|k| (name(k), name(k + 1), BondKind::Shank.class_name(6))).collect();
+    let ShankAndEar { materials, interactions, bond_classes, rules, explicit } = shank_and_ear(&set, &mut seg, &shank_mat, &ear_mat, rigid, shank.centres.len(), name)?;
 
     // ---------------------------------------------------------------- deck plates
     let top0 = ear_low - START_GAP;

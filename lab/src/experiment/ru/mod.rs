@@ -47,11 +47,12 @@ use std::f64::consts::PI;
 
 use super::common::Options;
 use crate::error::{LabError, Result};
-use crate::plant::{hang, segment, BondKind, Ear, Layout, ParameterSet, Shank, ShankSite};
+use crate::plant::{hang, segment, Ear, Layout, ParameterSet, Shank, ShankSite};
 use crate::scenario::{BondsDef, ClumpDef, FormDef, FormRule, GeometryDef, InputDef, LoadDef, Meta, MotionDef, Numerics, OutputDef, ScenarioFile, ShapeDef, SphereDef};
 
 /// Type id of shank sphere #1 (bonded to the IN-6 skin), #2…#9, #10, and of the ear (as ED).
 pub use super::ed::{TYPE_EAR, TYPE_SHANK, TYPE_SHANK_BASE, TYPE_SHANK_TIP};
+use super::ed::{shank_and_ear, ShankAndEar};
 
 /// The row-unit data (data/row_unit.toml).
 pub fn data() -> Result<toml::Table> {
@@ -262,21 +263,7 @@ pub fn build(o: &Options) -> Result<ScenarioFile> {
         spheres.push(s);
     }
     let stalk_count = spheres.len() - m;
-    seg.materials.retain(|m| m.name != "polyethylene");
-    let mut materials = seg.materials.clone();
-    materials.push(shank_mat.clone());
-    materials.push(ear_mat.clone());
-    let interactions = set.interactions_for(&materials)?;
-    let mut bond_classes = seg.bond_classes.clone();
-    for k in [BondKind::StalkShank, BondKind::Shank, BondKind::ShankEar] {
-        bond_classes.push(set.bond_class(k, 6)?);
-    }
-    let mut rules = if rigid { Vec::new() } else { seg.rules.clone() };
-    rules.push(FormRule { types: [TYPE_SHANK_TIP, TYPE_EAR], class: BondKind::ShankEar.class_name(6) });
-    for k in [1, 2] {
-        rules.push(FormRule { types: [TYPE_SHANK_BASE, crate::plant::type_id(6, k)], class: BondKind::StalkShank.class_name(6) });
-    }
-    let mut explicit: Vec<(String, String, String)> = (1..m).map(|k| (name(k), name(k + 1), BondKind::Shank.class_name(6))).collect();
+    let ShankAndEar { materials, interactions, mut bond_classes, mut rules, mut explicit } = shank_and_ear(&set, &mut seg, &shank_mat, &ear_mat, rigid, m, name)?;
     let merged = merge_identical_classes(&mut bond_classes, &mut rules, &mut explicit)?;
 
     // ---------------------------------------------------------------- support
