@@ -62,16 +62,42 @@ def md(fmu_path):
     return read_model_description(str(fmu_path))
 
 
+def value_references(md):
+    """{name: value reference} of a model description."""
+    return {v.name: v.valueReference for v in md.modelVariables}
+
+
+def extracted(path):
+    """A fixture body: yields the FMU at `path` unzipped, removes the directory afterwards."""
+    d = extract(str(path))
+    yield pathlib.Path(d)
+    shutil.rmtree(d, ignore_errors=True)
+
+
+def instance_factory(md, unzipdir):
+    """A fixture body: yields make(**kw) -> Instance of the unzipped FMU; frees every instance
+    made (and not yet freed) afterwards."""
+    made = []
+
+    def f(**kw):
+        inst = Instance(md, unzipdir, **kw)
+        made.append(inst)
+        return inst
+
+    yield f
+    for inst in made:
+        if inst.slave.component and not inst.freed:
+            inst.free()
+
+
 @pytest.fixture(scope="session")
 def vr(md):
-    return {v.name: v.valueReference for v in md.modelVariables}
+    return value_references(md)
 
 
 @pytest.fixture(scope="session")
 def unzipdir(fmu_path):
-    d = extract(str(fmu_path))
-    yield pathlib.Path(d)
-    shutil.rmtree(d, ignore_errors=True)
+    yield from extracted(fmu_path)
 
 
 class Instance:
@@ -114,17 +140,7 @@ class Instance:
 
 @pytest.fixture
 def make(md, unzipdir):
-    made = []
-
-    def f(**kw):
-        inst = Instance(md, unzipdir, **kw)
-        made.append(inst)
-        return inst
-
-    yield f
-    for inst in made:
-        if inst.slave.component and not inst.freed:
-            inst.free()
+    yield from instance_factory(md, unzipdir)
 
 
 @pytest.fixture(scope="session")

@@ -4,15 +4,14 @@ bad input. The closed-form checks of the drive itself are in fmu/drive/tests/ana
 """
 
 import math
-import shutil
 
 import numpy as np
 import pytest
-from fmpy import extract, read_model_description, simulate_fmu
+from fmpy import read_model_description, simulate_fmu
 from fmpy.fmi2 import fmi2DoStepStatus, fmi2LastSuccessfulTime
 from fmpy.validation import validate_fmu
 
-from conftest import Instance
+from conftest import extracted, instance_factory, value_references
 from fmi_status import DISCARD, ERROR, OK, status_of
 
 RPM = 30.0 / math.pi
@@ -30,29 +29,17 @@ def dmd(drive_fmu):
 
 @pytest.fixture(scope="module")
 def dvr(dmd):
-    return {v.name: v.valueReference for v in dmd.modelVariables}
+    return value_references(dmd)
 
 
 @pytest.fixture(scope="module")
 def dunzip(drive_fmu):
-    d = extract(str(drive_fmu))
-    yield d
-    shutil.rmtree(d, ignore_errors=True)
+    yield from extracted(drive_fmu)
 
 
 @pytest.fixture
 def dmake(dmd, dunzip):
-    made = []
-
-    def f(**kw):
-        inst = Instance(dmd, dunzip, **kw)
-        made.append(inst)
-        return inst
-
-    yield f
-    for inst in made:
-        if inst.slave.component and not inst.freed:
-            inst.free()
+    yield from instance_factory(dmd, dunzip)
 
 
 def started(inst, vr, reals=None):

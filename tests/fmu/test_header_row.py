@@ -8,15 +8,14 @@ checked in fmu/header_row/tests/model.rs (settling the rigid plant takes ~0.47 s
 
 import math
 import pathlib
-import shutil
 import sys
 
 import pytest
-from fmpy import extract, read_model_description, simulate_fmu
+from fmpy import read_model_description, simulate_fmu
 from fmpy.fmi2 import fmi2DoStepStatus, fmi2LastSuccessfulTime
 from fmpy.validation import validate_fmu
 
-from conftest import Instance
+from conftest import extracted, instance_factory, value_references
 from fmi_status import DISCARD, ERROR, OK, status_of
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "python"))
@@ -39,29 +38,17 @@ def rmd(row_fmu):
 
 @pytest.fixture(scope="module")
 def rvr(rmd):
-    return {v.name: v.valueReference for v in rmd.modelVariables}
+    return value_references(rmd)
 
 
 @pytest.fixture(scope="module")
 def runzip(row_fmu):
-    d = extract(str(row_fmu))
-    yield d
-    shutil.rmtree(d, ignore_errors=True)
+    yield from extracted(row_fmu)
 
 
 @pytest.fixture
 def rmake(rmd, runzip):
-    made = []
-
-    def f(**kw):
-        inst = Instance(rmd, runzip, **kw)
-        made.append(inst)
-        return inst
-
-    yield f
-    for inst in made:
-        if inst.slave.component and not inst.freed:
-            inst.free()
+    yield from instance_factory(rmd, runzip)
 
 
 def started(inst, vr, settle=False, reals=None):
