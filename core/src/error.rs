@@ -153,6 +153,7 @@ pub fn allowed_range(name: &str) -> Option<&'static str> {
         "bond.strength_cov" => "finite and ≥ 0",
         "bond.damping" => "in [0, 1)",
         "plastic.yield_stress" => "finite and > 0 (Pa)",
+        "viscous.time_constant" => "finite and ≥ 0 (s)",
         "plastic.hardening_modulus" => "finite and > −E_B, the bond's Young's modulus (Pa)",
         "shape" => "finite, with a nonzero normal or axis, radius and half-length > 0, or a triangle of nonzero area",
         "density_scale" => "finite and ≥ 1",
