@@ -36,7 +36,8 @@ pub struct Diagnostics {
     pub broken_per_class: [u32; MAX_BOND_CLASSES],
     /// Bonds broken since creation, per mode (tension, compression, shear).
     pub broken_per_mode: [u32; 3],
-    /// Verlet list rebuilds since creation (particle–particle, particle–geometry).
+    /// Verlet list rebuilds since creation (particle–particle, particle–geometry); the two
+    /// lists are rebuilt together, so both count every rebuild.
     pub rebuilds: [u64; 2],
 }
 
